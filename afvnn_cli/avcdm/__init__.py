@@ -1,0 +1,1 @@
+"""AVCDM: the collision detection mechanism on top of AFVNN (Eq. 8-17)."""

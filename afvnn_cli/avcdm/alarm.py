@@ -1,0 +1,36 @@
+"""Collision alarm: Eq. (15), (16), (17)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def direction_indicator(x_h: np.ndarray, x_v: np.ndarray) -> np.ndarray:
+    """Eq. (15): ``I_D = 1`` when ``|X_lobv / X_lobh| >= 1`` and ``X_lobv < 0``.
+
+    Written as ``|X_lobv| >= |X_lobh|`` so that ``X_lobh = 0`` needs no division:
+    the object moves down the image, steeper than 45 degrees.
+    """
+    return (np.abs(x_v) >= np.abs(x_h)) & (x_v < 0)
+
+
+class SpikeWindow:
+    """Eq. (16): ``I_P(k) = 1`` when at least ``N_p`` spikes fall in frames ``k - S_p .. k``.
+
+    The printed sum runs from ``k - S_p`` to ``k``, i.e. ``S_p + 1`` frames.
+    """
+
+    def __init__(self, S_p: int, N_p: int, batch: int = 1):
+        self.N_p = N_p
+        self.window = np.zeros((S_p + 1, batch), dtype=np.int64)
+        self._pos = 0
+
+    def step(self, spike: np.ndarray) -> np.ndarray:
+        self.window[self._pos] = spike
+        self._pos = (self._pos + 1) % self.window.shape[0]
+        return self.window.sum(axis=0) >= self.N_p
+
+
+def collision_alarm(i_d: np.ndarray, i_p: np.ndarray) -> np.ndarray:
+    """Eq. (17): ``C = I_D and I_P``."""
+    return i_d & i_p

@@ -1,0 +1,5 @@
+"""AFVNN: the four-layer network (retina, lamina, medulla, lobula), pure NumPy, no I/O."""
+
+from afvnn_cli.core.network import AFVNN, NetworkOutput
+
+__all__ = ["AFVNN", "NetworkOutput"]

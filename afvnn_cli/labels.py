@@ -1,0 +1,93 @@
+"""The labels format shared by every command that reads or writes ground truth.
+
+A CSV with at least ``video,start_frame,end_frame`` (other columns are ignored).
+One row per collision region; frames are 0-based and inclusive. A row with empty
+start and end marks the video as a negative, with no collision region.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+from collections.abc import Mapping
+from pathlib import Path
+
+from afvnn_cli.atomic import atomic_write
+from afvnn_cli.errors import LabelsError
+
+REQUIRED = ("video", "start_frame", "end_frame")
+
+Labels = dict[str, list[tuple[int, int]]]
+
+
+def _frame(text: str, column: str, where: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise LabelsError(f"{where}: {column} must be a whole frame number, got {text!r}") from None
+    if value < 0:
+        raise LabelsError(f"{where}: {column} must be >= 0, got {value}")
+    return value
+
+
+def read_labels(path: str | os.PathLike[str]) -> Labels:
+    """Read a labels CSV into ``{video: [(start, end), ...]}``; negatives map to ``[]``.
+
+    Raises
+    ------
+    LabelsError
+        Missing file or columns, or a malformed row (the message names its line).
+    """
+    path = Path(path)
+    try:
+        with path.open(newline="", encoding="utf-8-sig") as f:
+            reader = csv.DictReader(f)
+            header = reader.fieldnames or []
+            missing = [c for c in REQUIRED if c not in header]
+            if missing:
+                raise LabelsError(f"{path}: missing column(s) {', '.join(missing)}")
+            labels: Labels = {}
+            negative: set[str] = set()
+            for row in reader:
+                where = f"{path}:{reader.line_num}"
+                video = (row["video"] or "").strip()
+                start = (row["start_frame"] or "").strip()
+                end = (row["end_frame"] or "").strip()
+                if not video:
+                    raise LabelsError(f"{where}: empty video name")
+                if not start and not end:
+                    if labels.get(video):
+                        raise LabelsError(f"{where}: {video} is listed both with and without "
+                                          "collision regions")
+                    labels.setdefault(video, [])
+                    negative.add(video)
+                    continue
+                if not start or not end:
+                    raise LabelsError(f"{where}: give both start_frame and end_frame, or neither")
+                a, b = _frame(start, "start_frame", where), _frame(end, "end_frame", where)
+                if b < a:
+                    raise LabelsError(f"{where}: end_frame {b} is before start_frame {a}")
+                if video in negative:
+                    raise LabelsError(f"{where}: {video} is listed both with and without "
+                                      "collision regions")
+                labels.setdefault(video, []).append((a, b))
+    except FileNotFoundError:
+        raise LabelsError(f"labels file not found: {path}") from None
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise LabelsError(f"cannot read labels file {path}: {exc}") from None
+    for regions in labels.values():
+        regions.sort()
+    return labels
+
+
+def write_labels(path: str | os.PathLike[str], labels: Mapping[str, list[tuple[int, int]]]) -> None:
+    """Write ``{video: regions}`` in the labels format, atomically, videos in sorted order."""
+    with atomic_write(path, "w", newline="", encoding="utf-8") as f:
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow(REQUIRED)
+        for video in sorted(labels):
+            regions = labels[video]
+            if not regions:
+                w.writerow([video, "", ""])
+            for a, b in regions:
+                w.writerow([video, a, b])

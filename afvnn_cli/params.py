@@ -1,0 +1,272 @@
+"""The one table of AFVNN/AVCDM parameters.
+
+Every parameter is a field of :class:`Params` whose metadata carries its bounds,
+its help text and whether the value is the paper's (Table 1) or ours (the paper
+is silent or ambiguous). The YAML loader, the validator, ``afvnn params show``
+and the ``--set`` help of the CLI all read this one table.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from afvnn_cli.errors import ParamError
+
+
+def _p(
+    default: Any,
+    help: str,
+    *,
+    source: str = "ours",
+    lo: float | None = None,
+    hi: float | None = None,
+    lo_open: bool = False,
+    hi_open: bool = False,
+    choices: tuple[Any, ...] | None = None,
+    key: str | None = None,
+) -> Any:
+    meta = {
+        "help": help,
+        "source": source,
+        "lo": lo,
+        "hi": hi,
+        "lo_open": lo_open,
+        "hi_open": hi_open,
+        "choices": choices,
+        "key": key,
+    }
+    if isinstance(default, list):
+        return field(default_factory=lambda: [list(r) for r in default], metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+@dataclass(frozen=True)
+class Params:
+    """AFVNN and AVCDM parameters; see ``configs/table1.yaml`` and ``docs/model.md``."""
+
+    # --- Table 1 of the paper -------------------------------------------------
+    A_l: float = _p(5.0, "Eq. (4), (13), (14): lamina decay coefficient", source="paper",
+                    lo=0, lo_open=True)
+    B_l: float = _p(10.0, "Eq. (4), (13), (14): lamina maximal activity", source="paper",
+                    lo=0, lo_open=True)
+    A_P: float = _p(2.0, "Eq. (7): lobula decay coefficient", source="paper", lo=0, lo_open=True)
+    B_P: float = _p(2.0, "Eq. (7): lobula amplitude", source="paper", lo=0, lo_open=True)
+    l: int = _p(5, "Eq. (6'): history span of the adaptive threshold, frames", source="paper",
+                lo=1, hi=1000)
+    tau: float = _p(0.25, "Eq. (9): threshold offset tau, 0 < tau <= 0.5", source="paper",
+                    lo=0, hi=0.5, lo_open=True)
+    S_p: int = _p(8, "Eq. (16): spike window span, frames", source="paper", lo=1, hi=10000)
+    N_p: int = _p(5, "Eq. (16): spikes needed in the window, N_p <= S_p", source="paper",
+                  lo=1, hi=10000)
+    # --- values the paper leaves open ------------------------------------------
+    lam: float = _p(0.1, "Eq. (6'): decay of the history weights; needs lambda*l < 1",
+                    lo=0, key="lambda")
+    w_uv: list[list[float]] = _p(
+        [[1 / 9] * 3] * 3, "Eq. (2): 3x3 photoreceptor weights (uniform mean)"
+    )
+    dt: float = _p(1.0, "Eq. (4), (7), (13), (14): ODE time step per frame", lo=0, hi=100,
+                   lo_open=True)
+    luminance_scale: str = _p("unit", "Eq. (1): gray levels as L = g/255 ('unit') or g ('8bit')",
+                              choices=("unit", "8bit"))
+    border: str = _p("replicate", "Eq. (3): neighbours outside the lamina grid",
+                     choices=("replicate", "zero", "mean-existing"))
+    shunting: str = _p(
+        "bounded",
+        "Eq. (4), (7), (13), (14): 'bounded' -(A+|u|)x + B u, or the paper's 'literal' "
+        "-A x + (B-x)u clipped to [-B, B]",
+        choices=("bounded", "literal"),
+    )
+    medulla_sigmoid: str = _p("exp(-m)", "Eq. (6): the sigmoid's exponent as printed is garbled",
+                              choices=("exp(-m)", "exp(1-m)"))
+    correlator_sign: int = _p(1, "Eq. (5): +1 as printed (centre(t)*f(neighbour) first), -1 "
+                                 "reversed", choices=(1, -1))
+    direction_sign: int = _p(-1, "Eq. (12): -1 flips the printed sum so the vector points the "
+                                 "way the object moves (v up); +1 as printed", choices=(1, -1))
+    direction_input: str = _p(
+        "difference",
+        "Eq. (13), (14): drive the block potential by the change of the block sum "
+        "('difference', as printed) or by the sum itself ('level')",
+        choices=("difference", "level"),
+    )
+    spike_at_zero: bool = _p(False, "Eq. (10): whether Y_lob = 0 = threshold counts as a spike")
+    eps: float = _p(1e-6, "Eq. (8): guard of the denominator Y_lob + Ybar", lo=0, lo_open=True,
+                    hi=1)
+    width: int = _p(128, "Retina width M in pixels (multiple of 32)", lo=32, hi=4096)
+    height: int = _p(128, "Retina height N in pixels (multiple of 32)", lo=32, hi=4096)
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The table as a YAML-ready mapping, keyed by YAML names."""
+        return {yaml_key(f): getattr(self, f.name) for f in fields(self)}
+
+    def replace(self, **changes: Any) -> Params:
+        return dataclasses.replace(self, **changes)
+
+
+def yaml_key(f: dataclasses.Field[Any]) -> str:
+    return f.metadata["key"] or f.name
+
+
+def _fields_by_key() -> dict[str, dataclasses.Field[Any]]:
+    return {yaml_key(f): f for f in fields(Params)}
+
+
+def _check_type(key: str, f: dataclasses.Field[Any], value: Any) -> Any:
+    kind = f.type
+    if kind == "bool":
+        if not isinstance(value, bool):
+            raise ParamError(f"parameter '{key}': expected true or false, got {value!r}")
+        return value
+    if isinstance(value, bool):
+        raise ParamError(f"parameter '{key}': expected a number, got {value!r}")
+    if kind == "int":
+        if isinstance(value, float) and value.is_integer():
+            value = int(value)
+        if not isinstance(value, int):
+            raise ParamError(f"parameter '{key}': expected an integer, got {value!r}")
+        return value
+    if kind == "float":
+        if not isinstance(value, (int, float)):
+            raise ParamError(f"parameter '{key}': expected a number, got {value!r}")
+        if not math.isfinite(value):
+            raise ParamError(f"parameter '{key}': must be finite, got {value!r}")
+        return float(value)
+    if kind == "str":
+        if not isinstance(value, str):
+            raise ParamError(f"parameter '{key}': expected a string, got {value!r}")
+        return value
+    # the 3x3 weight table
+    ok = (
+        isinstance(value, list)
+        and len(value) == 3
+        and all(isinstance(r, list) and len(r) == 3 for r in value)
+        and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            for r in value
+            for v in r
+        )
+    )
+    if not ok:
+        raise ParamError(f"parameter '{key}': expected a 3x3 list of numbers, got {value!r}")
+    return [[float(v) for v in r] for r in value]
+
+
+def validate(p: Params) -> None:
+    """Check every bound and cross-field rule; raise :class:`ParamError` naming the key."""
+    for f in fields(p):
+        key, meta, value = yaml_key(f), f.metadata, getattr(p, f.name)
+        _check_type(key, f, value)
+        if meta["choices"] is not None and value not in meta["choices"]:
+            allowed = ", ".join(repr(c) for c in meta["choices"])
+            raise ParamError(f"parameter '{key}': {value!r} is not one of {allowed}")
+        lo, hi = meta["lo"], meta["hi"]
+        if lo is not None and (value < lo or (meta["lo_open"] and value == lo)):
+            op = ">" if meta["lo_open"] else ">="
+            raise ParamError(f"parameter '{key}': must be {op} {lo}, got {value!r}")
+        if hi is not None and (value > hi or (meta["hi_open"] and value == hi)):
+            op = "<" if meta["hi_open"] else "<="
+            raise ParamError(f"parameter '{key}': must be {op} {hi}, got {value!r}")
+    if p.lam * p.l >= 1:
+        raise ParamError(
+            f"parameter 'lambda': lambda*l must be < 1 (got {p.lam}*{p.l} = {p.lam * p.l:g})"
+        )
+    if p.N_p > p.S_p:
+        raise ParamError(f"parameter 'N_p': must be <= S_p ({p.S_p}), got {p.N_p}")
+    for key in ("width", "height"):
+        if getattr(p, key) % 32:
+            raise ParamError(f"parameter '{key}': must be a multiple of 32, got {getattr(p, key)}")
+    if abs(sum(sum(r) for r in p.w_uv)) < 1e-12:
+        raise ParamError("parameter 'w_uv': the weights must not sum to zero")
+
+
+def from_mapping(data: Mapping[str, Any], base: Params | None = None) -> Params:
+    """Build :class:`Params` from a mapping of YAML keys over ``base`` (default: the paper's)."""
+    by_key = _fields_by_key()
+    changes: dict[str, Any] = {}
+    for key, value in data.items():
+        if key not in by_key:
+            raise ParamError(f"unknown parameter '{key}' (see 'afvnn params show')")
+        f = by_key[key]
+        changes[f.name] = _check_type(key, f, value)
+    return dataclasses.replace(base or Params(), **changes)
+
+
+def load_params(path: str | Path | None) -> Params:
+    """Read a parameter YAML; keys not given keep the paper's defaults.
+
+    Raises
+    ------
+    ParamError
+        The file is missing, not YAML, not a mapping, or holds a bad key or value.
+    """
+    if path is None:
+        return Params()
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ParamError(f"parameter file not found: {path}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ParamError(f"cannot read parameter file {path}: {exc}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        raise ParamError(f"{path}: not valid YAML{where}") from None
+    if data is None:
+        raise ParamError(f"{path}: the file is empty; give at least one parameter")
+    if not isinstance(data, dict):
+        raise ParamError(f"{path}: expected a mapping of parameter names to values")
+    try:
+        return from_mapping(data)
+    except ParamError as exc:
+        raise ParamError(f"{path}: {exc}") from None
+
+
+def parse_assignment(text: str) -> tuple[str, Any]:
+    """Parse a ``--set KEY=VALUE`` string; VALUE is read as YAML (numbers, lists, words)."""
+    if "=" not in text:
+        raise ParamError(f"--set expects KEY=VALUE, got {text!r}")
+    key, raw = text.split("=", 1)
+    try:
+        value = yaml.safe_load(raw)
+    except yaml.YAMLError:
+        raise ParamError(f"--set {key}: cannot read value {raw!r}") from None
+    return key.strip(), value
+
+
+def describe() -> list[tuple[str, str, str, str, str]]:
+    """Rows of (key, default, bounds, source, help) for ``--help`` and ``params show``."""
+    rows = []
+    defaults = Params()
+    for f in fields(Params):
+        meta = f.metadata
+        if meta["choices"] is not None:
+            bounds = " | ".join(str(c) for c in meta["choices"])
+        elif meta["lo"] is not None or meta["hi"] is not None:
+            lo = "" if meta["lo"] is None else ("(" if meta["lo_open"] else "[") + f"{meta['lo']:g}"
+            hi = "" if meta["hi"] is None else f"{meta['hi']:g}" + (")" if meta["hi_open"] else "]")
+            bounds = f"{lo or '(-inf'}, {hi or 'inf)'}"
+        else:
+            bounds = ""
+        rows.append((yaml_key(f), format_value(getattr(defaults, f.name)), bounds,
+                     meta["source"], meta["help"]))
+    return rows
+
+
+def format_value(value: Any) -> str:
+    if isinstance(value, list):
+        return "[" + ", ".join("[" + ", ".join(f"{v:.6g}" for v in r) + "]" for r in value) + "]"
+    if isinstance(value, float):
+        return f"{value:g}"
+    return str(value)

@@ -1,0 +1,160 @@
+"""Video input: frames from anything OpenCV opens, as 128x128 (configurable) gray.
+
+This module knows nothing of the model. A :class:`VideoSource` yields one
+:class:`Frame` at a time, so memory stays constant whatever the video length.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from afvnn_cli.errors import VideoError, VideoTruncatedError
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One decoded frame: 0-based index, timestamp in seconds, uint8 gray image."""
+
+    index: int
+    time_s: float
+    gray: np.ndarray
+
+
+def to_gray(image: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """Convert any decoded image to uint8 gray of ``size`` = (width, height), INTER_AREA.
+
+    Accepts gray, BGR, BGRA and 16-bit images.
+    """
+    if image.dtype == np.uint16:
+        image = (image >> 8).astype(np.uint8)
+    elif image.dtype != np.uint8:
+        image = np.clip(image, 0, 255).astype(np.uint8)
+    if image.ndim == 3:
+        channels = image.shape[2]
+        if channels == 4:
+            image = cv2.cvtColor(image, cv2.COLOR_BGRA2GRAY)
+        elif channels == 3:
+            image = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
+        else:
+            image = image[:, :, 0]
+    if (image.shape[1], image.shape[0]) != size:
+        # INTER_AREA averages when shrinking; when enlarging it equals bilinear.
+        image = cv2.resize(image, size, interpolation=cv2.INTER_AREA)
+    return np.ascontiguousarray(image)
+
+
+def _parse_source(source: str | int | os.PathLike[str]) -> str | int:
+    if isinstance(source, int):
+        return source
+    text = os.fspath(source)
+    if text.isdigit():
+        return int(text)
+    return text
+
+
+def describe_source(source: str | int | os.PathLike[str]) -> str:
+    """A short name for a source: the file name, ``camera N``, or the URL."""
+    parsed = _parse_source(source)
+    if isinstance(parsed, int):
+        return f"camera {parsed}"
+    if "://" in parsed:
+        return parsed
+    return Path(parsed).name
+
+
+class VideoSource:
+    """Open a file path, a camera index (``0`` or ``"0"``) or a stream URL.
+
+    Parameters
+    ----------
+    source
+        What to open.
+    size
+        Output (width, height) of every frame.
+
+    Raises
+    ------
+    VideoError
+        The source is missing, a directory, or not decodable.
+    """
+
+    def __init__(self, source: str | int | os.PathLike[str], size: tuple[int, int] = (128, 128)):
+        self.source = _parse_source(source)
+        self.name = describe_source(source)
+        self.size = size
+        is_file = isinstance(self.source, str) and "://" not in self.source
+        if is_file:
+            path = Path(self.source)
+            if not path.exists():
+                raise VideoError(f"video not found: {self.source}")
+            if path.is_dir():
+                raise VideoError(f"is a directory, not a video: {self.source}")
+            if not os.access(path, os.R_OK):
+                raise VideoError(f"cannot read video (permission denied): {self.source}")
+        self._is_file = is_file
+        self._cap = cv2.VideoCapture(self.source)
+        if not self._cap.isOpened():
+            self._cap.release()
+            what = "camera" if isinstance(self.source, int) else "video"
+            raise VideoError(f"cannot open {what}: {self.source}")
+        fps = self._cap.get(cv2.CAP_PROP_FPS)
+        # Containers report 0, NaN or absurd rates when they carry none; then time = index.
+        self.fps: float | None = fps if math.isfinite(fps) and 0 < fps < 10000 else None
+        count = self._cap.get(cv2.CAP_PROP_FRAME_COUNT)
+        self.frame_count: int | None = (
+            int(count) if math.isfinite(count) and count > 0 and is_file else None
+        )
+        self.input_width = int(self._cap.get(cv2.CAP_PROP_FRAME_WIDTH))
+        self.input_height = int(self._cap.get(cv2.CAP_PROP_FRAME_HEIGHT))
+
+    def time_of(self, index: int) -> float:
+        return index / self.fps if self.fps else float(index)
+
+    def __iter__(self) -> Iterator[Frame]:
+        """Yield frames in decode order.
+
+        Raises
+        ------
+        VideoError
+            No frame could be decoded at all.
+        VideoTruncatedError
+            Decoding stopped well before the container's stated frame count; the
+            frames before the damage have been yielded.
+        """
+        index = 0
+        try:
+            while True:
+                ok, image = self._cap.read()
+                if not ok or image is None:
+                    break
+                if image.size == 0:
+                    break
+                yield Frame(index, self.time_of(index), to_gray(image, self.size))
+                index += 1
+        finally:
+            self._cap.release()
+        if index == 0:
+            raise VideoError(f"no frames could be decoded from {self.name}")
+        # Containers often over-state the count by a frame or two; only a clear
+        # shortfall means damage.
+        if self.frame_count and index < self.frame_count - max(2, self.frame_count // 50):
+            raise VideoTruncatedError(
+                f"{self.name}: decoding stopped at frame {index} of {self.frame_count} "
+                "(file truncated or corrupt); the frames before it were processed"
+            )
+
+    def close(self) -> None:
+        self._cap.release()
+
+    def __enter__(self) -> VideoSource:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

@@ -1,0 +1,44 @@
+"""The sink interface every writer implements, and what it is told about a run."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+
+@dataclass
+class RunInfo:
+    """Facts about one run, known before the first frame.
+
+    ``columns`` are the CSV columns (``frame``, ``time_s`` then the model's);
+    ``debug_columns`` the extra per-record values some writers keep.
+    """
+
+    source: str
+    fps: float | None
+    width: int
+    height: int
+    frame_count: int | None
+    model: str
+    params: dict[str, Any]
+    columns: tuple[str, ...]
+    debug_columns: tuple[str, ...] = ()
+    version: str = ""
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+class Sink(Protocol):
+    """A writer fed one record per frame.
+
+    ``open`` is called once before the first record, ``close`` once after the last
+    (``partial=True`` when the run was interrupted or the video was damaged), and
+    ``abort`` instead of ``close`` when nothing valid can be written.
+    """
+
+    def open(self, info: RunInfo) -> None: ...
+
+    def write(self, record: dict[str, Any], frame: Any = None) -> None: ...
+
+    def close(self, partial: bool = False) -> None: ...
+
+    def abort(self) -> None: ...
