@@ -5,6 +5,14 @@
 >>> afvnn_cli.collision_regions(df)                            # doctest: +SKIP
 """
 
+import os
+
+# FFmpeg inside OpenCV prints decoder chatter ("moov atom not found") straight to stderr;
+# afvnn reports a bad video in one line of its own instead. Set before cv2 is imported.
+os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
+os.environ.setdefault("OPENCV_LOG_LEVEL", "ERROR")
+
+from afvnn_cli.mcap_reader import read_mcap, read_mcap_metadata
 from afvnn_cli.params import Params, load_params
 from afvnn_cli.pipeline import RunResult, detect, run
 from afvnn_cli.regions import collision_regions
@@ -17,5 +25,7 @@ __all__ = [
     "collision_regions",
     "detect",
     "load_params",
+    "read_mcap",
+    "read_mcap_metadata",
     "run",
 ]

@@ -1,9 +1,11 @@
-"""The one table of AFVNN/AVCDM parameters.
+"""The one table of AFVNN/AVCDM parameters, and the machinery every model's table shares.
 
 Every parameter is a field of :class:`Params` whose metadata carries its bounds,
 its help text and whether the value is the paper's (Table 1) or ours (the paper
 is silent or ambiguous). The YAML loader, the validator, ``afvnn params show``
-and the ``--set`` help of the CLI all read this one table.
+and the ``--set`` help of the CLI all read this one table. Another model's table
+(e.g. :class:`~afvnn_cli.models.lgmd_params.LgmdParams`) is a frozen dataclass
+deriving from :class:`ParamTable` with ``_p`` fields; pass its class as ``cls``.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import yaml
 
@@ -47,8 +49,28 @@ def _p(
     return field(default=default, metadata=meta)
 
 
+T = TypeVar("T", bound="ParamTable")
+
+
+class ParamTable:
+    """Base of a parameter table: a frozen dataclass of ``_p`` fields, validated when built."""
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+    def check(self) -> None:
+        """Cross-field rules, run after the per-field bounds; none unless a table adds them."""
+
+    def to_dict(self) -> dict[str, Any]:
+        """The table as a YAML-ready mapping, keyed by YAML names."""
+        return {yaml_key(f): getattr(self, f.name) for f in fields(self)}  # type: ignore[arg-type]
+
+    def replace(self: T, **changes: Any) -> T:
+        return dataclasses.replace(self, **changes)  # type: ignore[type-var]
+
+
 @dataclass(frozen=True)
-class Params:
+class Params(ParamTable):
     """AFVNN and AVCDM parameters; see ``configs/table1.yaml`` and ``docs/model.md``."""
 
     # --- Table 1 of the paper -------------------------------------------------
@@ -68,7 +90,7 @@ class Params:
     # --- values the paper leaves open ------------------------------------------
     lam: float = _p(0.1, "Eq. (6'): decay of the history weights; needs lambda*l < 1",
                     lo=0, key="lambda")
-    w_uv: list[list[float]] = _p(
+    w_uv: list[list[float]] = _p(  # noqa: RUF009 - _p returns a field(default_factory=...)
         [[1 / 9] * 3] * 3, "Eq. (2): 3x3 photoreceptor weights (uniform mean)"
     )
     dt: float = _p(1.0, "Eq. (4), (7), (13), (14): ODE time step per frame", lo=0, hi=100,
@@ -85,39 +107,56 @@ class Params:
     )
     medulla_sigmoid: str = _p("exp(-m)", "Eq. (6): the sigmoid's exponent as printed is garbled",
                               choices=("exp(-m)", "exp(1-m)"))
-    correlator_sign: int = _p(1, "Eq. (5): +1 as printed (centre(t)*f(neighbour) first), -1 "
-                                 "reversed", choices=(1, -1))
+    medulla_response: str = _p(
+        "signed", "Eq. (5), (6): 'signed' correlator output as printed, or 'rectified' |m_pq| "
+        "(motion energy of either direction)", choices=("signed", "rectified"))
+    correlator_sign: int = _p(-1, "Eq. (5): +1 as printed (centre(t)*f(neighbour) first), -1 "
+                                  "reversed", choices=(1, -1))
+    lobula_input: str = _p(
+        "level", "Eq. (7): drive the lobula by the change of sum M ('difference', as "
+        "printed) or by sum M itself ('level')", choices=("difference", "level"))
     direction_sign: int = _p(-1, "Eq. (12): -1 flips the printed sum so the vector points the "
                                  "way the object moves (v up); +1 as printed", choices=(1, -1))
     direction_input: str = _p(
-        "difference",
+        "level",
         "Eq. (13), (14): drive the block potential by the change of the block sum "
         "('difference', as printed) or by the sum itself ('level')",
         choices=("difference", "level"),
     )
+    alarm_rule: str = _p(
+        "direction-and-spikes", "Eq. (17): C = I_D and I_P as printed, or 'spikes': C = I_P "
+        "alone (for cameras where approaching objects need not move down)",
+        choices=("direction-and-spikes", "spikes"))
     spike_at_zero: bool = _p(False, "Eq. (10): whether Y_lob = 0 = threshold counts as a spike")
     eps: float = _p(1e-6, "Eq. (8): guard of the denominator Y_lob + Ybar", lo=0, lo_open=True,
                     hi=1)
     width: int = _p(128, "Retina width M in pixels (multiple of 32)", lo=32, hi=4096)
     height: int = _p(128, "Retina height N in pixels (multiple of 32)", lo=32, hi=4096)
 
-    def __post_init__(self) -> None:
-        validate(self)
-
-    def to_dict(self) -> dict[str, Any]:
-        """The table as a YAML-ready mapping, keyed by YAML names."""
-        return {yaml_key(f): getattr(self, f.name) for f in fields(self)}
-
-    def replace(self, **changes: Any) -> Params:
-        return dataclasses.replace(self, **changes)
+    def check(self) -> None:
+        """Cross-field rules of Eq. (6'), (16), the retina size and Eq. (2)."""
+        p = self
+        if p.lam * p.l >= 1:
+            raise ParamError(
+                f"parameter 'lambda': lambda*l must be < 1 (got {p.lam}*{p.l} = {p.lam * p.l:g})"
+            )
+        if p.N_p > p.S_p:
+            raise ParamError(f"parameter 'N_p': must be <= S_p ({p.S_p}), got {p.N_p}")
+        for key in ("width", "height"):
+            if getattr(p, key) % 32:
+                raise ParamError(
+                    f"parameter '{key}': must be a multiple of 32, got {getattr(p, key)}"
+                )
+        if abs(sum(sum(r) for r in p.w_uv)) < 1e-12:
+            raise ParamError("parameter 'w_uv': the weights must not sum to zero")
 
 
 def yaml_key(f: dataclasses.Field[Any]) -> str:
     return f.metadata["key"] or f.name
 
 
-def _fields_by_key() -> dict[str, dataclasses.Field[Any]]:
-    return {yaml_key(f): f for f in fields(Params)}
+def _fields_by_key(cls: type[ParamTable]) -> dict[str, dataclasses.Field[Any]]:
+    return {yaml_key(f): f for f in fields(cls)}  # type: ignore[arg-type]
 
 
 def _check_type(key: str, f: dataclasses.Field[Any], value: Any) -> Any:
@@ -160,9 +199,9 @@ def _check_type(key: str, f: dataclasses.Field[Any], value: Any) -> Any:
     return [[float(v) for v in r] for r in value]
 
 
-def validate(p: Params) -> None:
+def validate(p: ParamTable) -> None:
     """Check every bound and cross-field rule; raise :class:`ParamError` naming the key."""
-    for f in fields(p):
+    for f in fields(p):  # type: ignore[arg-type]
         key, meta, value = yaml_key(f), f.metadata, getattr(p, f.name)
         _check_type(key, f, value)
         if meta["choices"] is not None and value not in meta["choices"]:
@@ -175,33 +214,29 @@ def validate(p: Params) -> None:
         if hi is not None and (value > hi or (meta["hi_open"] and value == hi)):
             op = "<" if meta["hi_open"] else "<="
             raise ParamError(f"parameter '{key}': must be {op} {hi}, got {value!r}")
-    if p.lam * p.l >= 1:
-        raise ParamError(
-            f"parameter 'lambda': lambda*l must be < 1 (got {p.lam}*{p.l} = {p.lam * p.l:g})"
-        )
-    if p.N_p > p.S_p:
-        raise ParamError(f"parameter 'N_p': must be <= S_p ({p.S_p}), got {p.N_p}")
-    for key in ("width", "height"):
-        if getattr(p, key) % 32:
-            raise ParamError(f"parameter '{key}': must be a multiple of 32, got {getattr(p, key)}")
-    if abs(sum(sum(r) for r in p.w_uv)) < 1e-12:
-        raise ParamError("parameter 'w_uv': the weights must not sum to zero")
+    p.check()
 
 
-def from_mapping(data: Mapping[str, Any], base: Params | None = None) -> Params:
-    """Build :class:`Params` from a mapping of YAML keys over ``base`` (default: the paper's)."""
-    by_key = _fields_by_key()
+def from_mapping(data: Mapping[str, Any], base: Any = None, cls: type[Any] = Params) -> Any:
+    """Build a table from a mapping of YAML keys over ``base``.
+
+    ``base`` defaults to ``cls()`` (for :class:`Params`, the paper's values); when
+    given, its own class is used and ``cls`` is ignored.
+    """
+    if base is not None:
+        cls = type(base)
+    by_key = _fields_by_key(cls)
     changes: dict[str, Any] = {}
     for key, value in data.items():
         if key not in by_key:
             raise ParamError(f"unknown parameter '{key}' (see 'afvnn params show')")
         f = by_key[key]
         changes[f.name] = _check_type(key, f, value)
-    return dataclasses.replace(base or Params(), **changes)
+    return dataclasses.replace(base if base is not None else cls(), **changes)
 
 
-def load_params(path: str | Path | None) -> Params:
-    """Read a parameter YAML; keys not given keep the paper's defaults.
+def load_params(path: str | Path | None, cls: type[Any] = Params) -> Any:
+    """Read a parameter YAML into a ``cls`` table; keys not given keep its defaults.
 
     Raises
     ------
@@ -209,7 +244,7 @@ def load_params(path: str | Path | None) -> Params:
         The file is missing, not YAML, not a mapping, or holds a bad key or value.
     """
     if path is None:
-        return Params()
+        return cls()
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -228,7 +263,7 @@ def load_params(path: str | Path | None) -> Params:
     if not isinstance(data, dict):
         raise ParamError(f"{path}: expected a mapping of parameter names to values")
     try:
-        return from_mapping(data)
+        return from_mapping(data, cls=cls)
     except ParamError as exc:
         raise ParamError(f"{path}: {exc}") from None
 
@@ -245,11 +280,11 @@ def parse_assignment(text: str) -> tuple[str, Any]:
     return key.strip(), value
 
 
-def describe() -> list[tuple[str, str, str, str, str]]:
-    """Rows of (key, default, bounds, source, help) for ``--help`` and ``params show``."""
+def describe(cls: type[Any] = Params) -> list[tuple[str, str, str, str, str]]:
+    """Rows of (key, default, bounds, source, help) of table ``cls``, for ``params show``."""
     rows = []
-    defaults = Params()
-    for f in fields(Params):
+    defaults = cls()
+    for f in fields(cls):
         meta = f.metadata
         if meta["choices"] is not None:
             bounds = " | ".join(str(c) for c in meta["choices"])

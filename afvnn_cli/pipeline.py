@@ -1,6 +1,8 @@
-"""One pass over a video: frames -> model -> records -> sinks.
+"""One pass over a video: frames -> model(s) -> records -> sinks.
 
-This is the only place where video input, the model and the writers meet.
+This is the only place where video input, the models and the writers meet.
+Several models can share one decode (:func:`run_models`), e.g. AFVNN and the
+LGMD baseline side by side.
 """
 
 from __future__ import annotations
@@ -14,9 +16,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from afvnn_cli.errors import OutputError, VideoTruncatedError
-from afvnn_cli.models import make_model
-from afvnn_cli.params import Params
+from afvnn_cli.errors import OutputError, ParamError, VideoTruncatedError
+from afvnn_cli.models import Model, make_model
+from afvnn_cli.params import Params, ParamTable
 from afvnn_cli.regions import regions_from_flags
 from afvnn_cli.version import __version__
 from afvnn_cli.video import Frame, VideoSource
@@ -64,79 +66,135 @@ def run_frames(
     or a damaged video they are closed with ``partial=True`` so that the frames
     already processed are kept; on any other failure they are aborted.
     """
-    keys = (*info.columns, *info.debug_columns)
-    store: dict[str, list[Any]] = {k: [] for k in keys}
+    return run_frames_multi(frames, [info], [model], [sinks], progress)[0]
+
+
+def run_frames_multi(
+    frames: Iterable[Frame],
+    infos: Sequence[RunInfo],
+    models: Sequence[Any],
+    sinks_per_model: Sequence[Sequence[Sink]],
+    progress: Progress | None = None,
+) -> list[RunResult]:
+    """Drive every model with the same ``frames``; model ``i`` feeds ``sinks_per_model[i]``.
+
+    Same sink contract as :func:`run_frames`. A Ctrl-C or a damaged video stops
+    all models at the same frame, so every table has the same rows. ``seconds``
+    of each result is the wall-clock time of the shared pass.
+    """
+    keys = [(*info.columns, *info.debug_columns) for info in infos]
+    stores: list[dict[str, list[Any]]] = [{k: [] for k in ks} for ks in keys]
     interrupted, error = False, None
     start = time.perf_counter()
-    opened: list[Sink] = []
+    opened: list[list[Sink]] = [[] for _ in models]
     try:
-        for sink in sinks:
-            sink.open(info)
-            opened.append(sink)
+        for info, sinks, mine in zip(infos, sinks_per_model, opened, strict=True):
+            for sink in sinks:
+                sink.open(info)
+                mine.append(sink)
         try:
             for frame in frames:
-                out = model.step(frame.gray[None])
-                record: dict[str, Any] = {"frame": frame.index, "time_s": frame.time_s}
-                for k in keys[2:]:
-                    record[k] = out[k][0].item()
-                for k in keys:
-                    store[k].append(record[k])
-                for sink in opened:
-                    sink.write(record, frame.gray)
+                for model, ks, store, mine in zip(models, keys, stores, opened, strict=True):
+                    out = model.step(frame.gray[None])
+                    record: dict[str, Any] = {"frame": frame.index, "time_s": frame.time_s}
+                    for k in ks[2:]:
+                        record[k] = out[k][0].item()
+                    for k in ks:
+                        store[k].append(record[k])
+                    for sink in mine:
+                        sink.write(record, frame.gray)
                 if progress is not None:
-                    progress(frame.index + 1, info.frame_count)
+                    progress(frame.index + 1, infos[0].frame_count)
         except KeyboardInterrupt:
             interrupted = True
         except VideoTruncatedError as exc:
             error = str(exc)
         partial = interrupted or error is not None
-        for sink in opened:
+        for sink in (s for mine in opened for s in mine):
             sink.close(partial=partial)
     except BaseException as exc:
-        for sink in opened:
+        for sink in (s for mine in opened for s in mine):
             sink.abort()
         if isinstance(exc, OSError):
             raise OutputError(f"cannot write output: {exc.strerror or exc}") from None
         raise
-    table = pd.DataFrame(store, columns=list(keys))
-    return RunResult(
-        info=info,
-        table=table,
-        seconds=time.perf_counter() - start,
-        partial=partial,
-        interrupted=interrupted,
-        error=error,
-        regions=regions_from_flags(table["alarm"].to_numpy()) if "alarm" in table else [],
-    )
+    seconds = time.perf_counter() - start
+    results = []
+    for info, ks, store in zip(infos, keys, stores, strict=True):
+        table = pd.DataFrame(store, columns=list(ks))
+        results.append(RunResult(
+            info=info,
+            table=table,
+            seconds=seconds,
+            partial=partial,
+            interrupted=interrupted,
+            error=error,
+            regions=regions_from_flags(table["alarm"].to_numpy()) if "alarm" in table else [],
+        ))
+    return results
 
 
 def run(
     source: str | int | os.PathLike[str],
-    params: Params | None = None,
+    params: ParamTable | None = None,
     sinks: Sequence[Sink] = (),
     progress: Progress | None = None,
     model: str = "afvnn",
 ) -> RunResult:
-    """Run collision detection over ``source`` (a path, camera index or URL)."""
-    params = params or Params()
-    m = make_model(model, params)
-    video = VideoSource(source, (params.width, params.height))
-    info = RunInfo(
-        source=video.name,
-        fps=video.fps,
-        width=video.input_width,
-        height=video.input_height,
-        frame_count=video.frame_count,
-        model=m.name,
-        params=params.to_dict(),
-        columns=_columns(m),
-        debug_columns=m.debug_columns,
-        version=__version__,
-    )
+    """Run collision detection over ``source`` (a path, camera index or URL).
+
+    ``params`` is the table of ``model`` (``Params`` for afvnn, ``LgmdParams``
+    for lgmd); ``None`` means its defaults.
+    """
+    return run_models(source, [make_model(model, params)], [sinks], progress)[0]
+
+
+def run_models(
+    source: str | int | os.PathLike[str],
+    models: Sequence[Model],
+    sinks_per_model: Sequence[Sequence[Sink]] | None = None,
+    progress: Progress | None = None,
+) -> list[RunResult]:
+    """Run several models over ONE decode of ``source``; one result per model, in order.
+
+    Every model sees the same gray frames, so the models must agree on the frame
+    size (``width``, ``height`` of their tables).
+
+    Raises
+    ------
+    ParamError
+        The models ask for different frame sizes.
+    """
+    if not models:
+        raise ValueError("run_models needs at least one model")
+    if sinks_per_model is None:
+        sinks_per_model = [() for _ in models]
+    if len(sinks_per_model) != len(models):
+        raise ValueError("run_models needs one sink list per model")
+    sizes = {m.name: (m.params.width, m.params.height) for m in models}
+    if len(set(sizes.values())) > 1:
+        got = ", ".join(f"{name} {w}x{h}" for name, (w, h) in sizes.items())
+        raise ParamError(f"models read the video once and must share the frame size; got {got}")
+    video = VideoSource(source, next(iter(sizes.values())))
+    infos = [
+        RunInfo(
+            source=video.name,
+            fps=video.fps,
+            width=video.input_width,
+            height=video.input_height,
+            frame_count=video.frame_count,
+            model=m.name,
+            params=m.params.to_dict(),
+            columns=_columns(m),
+            debug_columns=m.debug_columns,
+            version=__version__,
+        )
+        for m in models
+    ]
     # Peek the first frame so that an empty video fails before any output is opened.
     it = iter(video)
     first = next(it)
-    return run_frames(_chain(first, it), info, m, sinks, progress)
+    return run_frames_multi(_chain(first, it), infos, models, sinks_per_model, progress)
 
 
 def _chain(first: Frame, rest: Iterable[Frame]) -> Iterable[Frame]:

@@ -31,6 +31,7 @@ class SpikeWindow:
         return self.window.sum(axis=0) >= self.N_p
 
 
-def collision_alarm(i_d: np.ndarray, i_p: np.ndarray) -> np.ndarray:
-    """Eq. (17): ``C = I_D and I_P``."""
-    return i_d & i_p
+def collision_alarm(i_d: np.ndarray, i_p: np.ndarray, rule: str = "direction-and-spikes"
+                    ) -> np.ndarray:
+    """Eq. (17): ``C = I_D and I_P``; with ``rule="spikes"``, ``C = I_P`` (our option)."""
+    return i_p.copy() if rule == "spikes" else i_d & i_p

@@ -2,15 +2,31 @@
 
 from __future__ import annotations
 
+import contextlib
+import re
 import sys
+from collections.abc import Iterator
+from pathlib import Path
 
 import click
 from rich.table import Table
 
-from afvnn_cli.cli.common import console, frame_progress, param_options, progress_enabled, resolve_params
-from afvnn_cli.errors import EXIT_INTERRUPTED, AfvnnError
-from afvnn_cli.pipeline import RunResult, run
+from afvnn_cli.cli.common import (
+    console,
+    frame_progress,
+    param_options,
+    progress_enabled,
+    resolve_params,
+)
+from afvnn_cli.cli.model_options import build_models, model_options, per_model_path
+from afvnn_cli.errors import EXIT_INTERRUPTED, AfvnnError, OutputError
+from afvnn_cli.evaluation.metrics import score_video
+from afvnn_cli.labels import read_labels
+from afvnn_cli.pipeline import RunResult, run_models
+from afvnn_cli.video import describe_source
 from afvnn_cli.writers.csv_writer import CSVWriter
+from afvnn_cli.writers.mcap_writer import MCAPWriter
+from afvnn_cli.writers.plot import PlotWriter, Region, TitleNote
 
 
 def _seconds(result: RunResult, frame: int) -> str:
@@ -41,28 +57,156 @@ def print_summary(result: RunResult) -> None:
     console.print(table)
 
 
+@contextlib.contextmanager
+def output_dir(out: str | None) -> Iterator[Path | None]:
+    """``--out DIR``: an existing directory, or one created inside an existing parent.
+
+    A directory created here is removed again if the command fails while it is
+    still empty (say, the video cannot be opened).
+    """
+    if out is None:
+        yield None
+        return
+    d = Path(out)
+    if d.exists() and not d.is_dir():
+        raise OutputError(f"--out is not a directory: {d}")
+    created = not d.exists()
+    if created:
+        if not d.parent.is_dir():
+            raise OutputError(f"--out: parent directory does not exist: {d.parent}")
+        try:
+            d.mkdir()
+        except OSError as exc:
+            why = exc.strerror or exc
+            raise OutputError(f"cannot create output directory {d}: {why}") from None
+    try:
+        yield d
+    except BaseException:
+        if created:
+            with contextlib.suppress(OSError):
+                d.rmdir()  # succeeds only while empty
+        raise
+
+
+def _stem(source: str) -> str:
+    """Output file stem from the video's name (``camera 0`` -> ``camera_0``)."""
+    return re.sub(r"[^\w.-]+", "_", Path(describe_source(source)).stem) or "afvnn"
+
+
+def output_paths(source: str, out: Path | None, **paths: str | None) -> dict[str, Path]:
+    """Explicit output paths, and ``<out>/<stem>.<ext>`` for the ones not given.
+
+    ``paths`` maps an output kind (``csv``, ``mcap``, ``png``) to its option's value.
+    """
+    chosen = {kind: Path(p) for kind, p in paths.items() if p}
+    if out is not None:
+        for kind in paths:
+            chosen.setdefault(kind, out / f"{_stem(source)}.{kind}")
+    seen: dict[Path, str] = {}
+    for kind, p in chosen.items():
+        if p.resolve() in seen:
+            raise OutputError(f"the {seen[p.resolve()]} and {kind} outputs are the same file: {p}")
+        seen[p.resolve()] = kind
+    return chosen
+
+
+def true_regions(labels_file: str, source: str) -> list[Region] | None:
+    """The labelled regions of ``source`` (by file name); None, with a warning, if unlisted."""
+    labels = read_labels(labels_file)
+    name = describe_source(source)
+    if name not in labels:
+        click.echo(f"afvnn: warning: {name} is not in {labels_file}; plotting without "
+                   "true regions", err=True)
+        return None
+    return labels[name]
+
+
+def _ratio(value: float | None) -> str:
+    return "-" if value is None else f"{value:.2f}"
+
+
+def score_note(truth: list[Region]) -> TitleNote:
+    """The plot title's success figures, computed when the detection is known."""
+
+    def note(detected: list[Region], frames: int, fps: float | None) -> str:
+        s = score_video(truth, detected, frames, fps)
+        alarms = f"false alarms {len(s.false_alarms)}"
+        if s.success is None:
+            return f"negative video: {alarms}"
+        latency = "/".join(str(r.latency_frames) for r in s.regions if r.latency_frames is not None)
+        return (f"success {s.success:.0%}, precision {_ratio(s.precision)}, recall "
+                f"{_ratio(s.recall)}, F1 {_ratio(s.f1)}, latency {latency or '-'} frames, {alarms}")
+
+    return note
+
+
 @click.command()
 @click.argument("source")
 @param_options
+@model_options
 @click.option("--csv", "csv_path", type=click.Path(dir_okay=False),
-              help="Write the per-frame signals to this CSV.")
+              help="Write the per-frame signals to this CSV. With several models every "
+                   "output is per model: run.csv -> run.afvnn.csv, run.lgmd.csv.")
+@click.option("--mcap", "mcap_path", type=click.Path(dir_okay=False),
+              help="Write an MCAP (Foxglove, mcap CLI): /afvnn/signals per frame with the "
+                   "debug columns, /afvnn/alarm on state changes, run metadata.")
+@click.option("--mcap-frames", is_flag=True,
+              help="Also log the model-size input frames (foxglove.RawImage) on /afvnn/frame.")
+@click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
+              help="Write a PNG plot: membrane potential, threshold, spikes, regions, direction.")
+@click.option("-o", "--out", "out_dir", type=click.Path(file_okay=False),
+              help="Write <stem>.csv, <stem>.mcap and <stem>.png named after the video into "
+                   "DIR (created if its parent exists); --csv/--mcap/--plot override one each.")
+@click.option("--labels", "labels_file", type=click.Path(dir_okay=False),
+              help="Labels CSV (video,start_frame,end_frame): shade the video's true regions "
+                   "in the plot and put success figures in its title.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar and no summary.")
 def detect(source: str, params_file: str | None, assignments: tuple[str, ...],
-           csv_path: str | None, quiet: bool) -> None:
+           model_names: list[str], lgmd_params_file: str | None, csv_path: str | None,
+           mcap_path: str | None, mcap_frames: bool,
+           plot_path: str | None, out_dir: str | None, labels_file: str | None,
+           quiet: bool) -> None:
     """Run AFVNN + AVCDM over SOURCE: a video file, a camera index (0) or a stream URL.
 
     Prints the collision regions (maximal runs of alarmed frames). The CSV has
     frame,time_s,membrane_potential,threshold,spike,direction_h,direction_v,
     direction_ok,spike_ok,alarm; the last four are I_D, I_P and C of Eq. 15-17.
+    With --model lgmd (the Yue & Rind 2006 baseline, docs/lgmd.md) it has
+    frame,time_s,membrane_potential,threshold,spike,ffi,alarm.
     """
     params = resolve_params(params_file, assignments)
-    sinks = []
-    if csv_path:
-        sinks.append(CSVWriter(csv_path))
-    with frame_progress(progress_enabled(quiet), "detect") as progress:
-        result = run(source, params, sinks, progress)
+    if mcap_frames and not (mcap_path or out_dir):
+        raise click.UsageError("--mcap-frames needs --mcap or --out")
+    if labels_file and not (plot_path or out_dir):
+        raise click.UsageError("--labels is used by the plot; give --plot or --out")
+    truth = true_regions(labels_file, source) if labels_file else None
+    models = build_models(model_names, params, lgmd_params_file)
+    with output_dir(out_dir) as out:
+        paths = output_paths(source, out, csv=csv_path, mcap=mcap_path, png=plot_path)
+        # Every writer checks its path now, before a single frame is decoded.
+        sinks_per_model, written = [], []
+        for model in models:
+            mine = {kind: per_model_path(p, model.name, len(models)) for kind, p in paths.items()}
+            written += mine.values()
+            sinks = []
+            if "csv" in mine:
+                sinks.append(CSVWriter(mine["csv"]))
+            if "mcap" in mine:
+                sinks.append(MCAPWriter(mine["mcap"], frames=mcap_frames))
+            if "png" in mine:
+                note = score_note(truth) if truth is not None else None
+                sinks.append(PlotWriter(mine["png"], truth, note))
+            sinks_per_model.append(sinks)
+        with frame_progress(progress_enabled(quiet), "detect") as progress:
+            results = run_models(source, models, sinks_per_model, progress)
     if not quiet:
-        print_summary(result)
+        for result in results:
+            if len(results) > 1:
+                console.print(f"[bold]model {result.info.model}[/]")
+            print_summary(result)
+        if written:
+            console.print("wrote " + ", ".join(str(p) for p in written))
+    result = results[0]
     if result.interrupted:
         click.echo("afvnn: error: interrupted; outputs hold the frames processed", err=True)
         sys.exit(EXIT_INTERRUPTED)

@@ -67,11 +67,17 @@ def cli(debug: bool) -> None:
 
 def _register() -> None:
     # Each subcommand lives in its own module; register them here, one line each.
+    from afvnn_cli.cli.batch_cmd import batch
     from afvnn_cli.cli.detect import detect
     from afvnn_cli.cli.params_cmd import params
+    from afvnn_cli.cli.report_cmd import report
+    from afvnn_cli.cli.synth_cmd import synth
 
+    cli.add_command(batch)
     cli.add_command(detect)
     cli.add_command(params)
+    cli.add_command(report)
+    cli.add_command(synth)
 
 
 _register()

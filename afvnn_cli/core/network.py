@@ -88,10 +88,14 @@ class AFVNN:
         x = shunting_step(x_prev, Y, P.A_l, P.B_l, P.dt, P.shunting)  # Eq. (4)
         self._x = x
         m = correlation(x, x_prev, P.correlator_sign)  # Eq. (5)
+        if P.medulla_response == "rectified":
+            m = np.abs(m)
         M = medulla_output(m, P.medulla_sigmoid)  # Eq. (6)
         if self._total_prev is None:
             self._total_prev = M.sum(axis=(-2, -1))
         drive, self._total_prev = lobula_input(M, self._total_prev)
+        if P.lobula_input == "level":
+            drive = self._total_prev
         self._y_lob = shunting_step(self._y_lob, drive, P.A_P, P.B_P, P.dt, P.shunting)  # Eq. (7)
         m2h, m2v = direction_potentials(x, x_prev, P.direction_sign)  # Eq. (11), (12)
         return NetworkOutput(self._y_lob, drive, self._total_prev, m2h, m2v)

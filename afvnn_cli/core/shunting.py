@@ -41,7 +41,8 @@ def shunting_step(
     decay = np.exp(-np.clip(rate * dt, -50.0, 700.0))
     # (1 - e^{-r dt}) / r, continued by dt where r is ~0 (only in the literal form).
     small = np.abs(rate) < 1e-9
-    gain = np.where(small, dt, -np.expm1(-np.clip(rate * dt, -50.0, 700.0)) / np.where(small, 1.0, rate))
+    growth = -np.expm1(-np.clip(rate * dt, -50.0, 700.0))
+    gain = np.where(small, dt, growth / np.where(small, 1.0, rate))
     new = x * decay + B * u * gain
     if form == "literal":
         np.clip(new, -B, B, out=new)

@@ -12,12 +12,17 @@ from typing import Any
 
 from afvnn_cli.models.afvnn import AFVNNModel
 from afvnn_cli.models.base import Model
+from afvnn_cli.models.lgmd import LgmdModel
 
-MODELS: dict[str, Callable[..., Model]] = {"afvnn": AFVNNModel}
+MODELS: dict[str, Callable[..., Model]] = {"afvnn": AFVNNModel, "lgmd": LgmdModel}
 
 
 def make_model(name: str, params: Any = None, batch: int = 1) -> Model:
-    """Build the model called ``name`` (``"afvnn"``) with its parameter table."""
+    """Build the model called ``name`` (``"afvnn"``, ``"lgmd"``) with its own parameter table.
+
+    ``params`` is that model's table (:class:`~afvnn_cli.params.Params` for afvnn,
+    :class:`~afvnn_cli.models.lgmd_params.LgmdParams` for lgmd); ``None`` means its defaults.
+    """
     try:
         factory = MODELS[name]
     except KeyError:

@@ -63,7 +63,7 @@ class AFVNNModel:
             "direction_v": x_v,
             "direction_ok": i_d.astype(np.int64),
             "spike_ok": i_p.astype(np.int64),
-            "alarm": collision_alarm(i_d, i_p).astype(np.int64),  # Eq. (17)
+            "alarm": collision_alarm(i_d, i_p, self.params.alarm_rule).astype(np.int64),
             "lobula_input": drive,
             "lobula_input_norm": drive / (self.params.A_P + np.abs(drive)),
             "medulla_sum": out.medulla_sum.copy(),

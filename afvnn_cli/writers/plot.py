@@ -1,0 +1,196 @@
+"""A PNG of one run in the style of the paper's Figs. 5-7, written atomically.
+
+Top panel: membrane potential and threshold against frames, spikes as ticks,
+alarmed collision regions shaded (and true regions, when given, in another
+colour). Bottom panel: the object direction (X_lobh, X_lobv) and the I_D / I_P
+indicators of Eq. (15), (16) as bars along its top. Frames on the x axis, with a
+second axis in seconds when the fps is known.
+
+The sink keeps only the per-frame scalars it plots, never the frames.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from afvnn_cli.atomic import atomic_write, check_writable
+from afvnn_cli.regions import regions_from_flags
+from afvnn_cli.writers.base import RunInfo
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+Region = tuple[int, int]
+# Called at close with (detected regions, frames processed, fps) -> the title's note.
+TitleNote = Callable[[list[Region], int, "float | None"], "str | None"]
+
+ALARM_COLOR = "#d62728"
+TRUTH_COLOR = "#2ca02c"
+SHADE_ALPHA = 0.25
+INDICATOR_COLORS = {"direction_ok": "#9467bd", "spike_ok": "#ff7f0e"}
+_KEPT = ("frame", "membrane_potential", "threshold", "spike", "direction_h", "direction_v",
+         "direction_ok", "spike_ok", "alarm")
+
+
+def _finite(values: Sequence[float]) -> np.ndarray:
+    a = np.asarray(values, dtype=float)
+    return np.where(np.isfinite(a), a, np.nan)  # inf would wreck autoscaling; NaN is a gap
+
+
+def _shade(ax: Axes, regions: Sequence[Region], color: str) -> None:
+    for a, b in regions:
+        ax.axvspan(a - 0.5, b + 0.5, color=color, alpha=SHADE_ALPHA, lw=0)
+
+
+def _flag_regions(frames: np.ndarray, flags: Sequence[Any]) -> list[Region]:
+    return [(int(frames[a]), int(frames[b])) for a, b in regions_from_flags(flags)]
+
+
+class PlotWriter:
+    """Collects the plotted signals per frame and draws the PNG on close.
+
+    Parameters
+    ----------
+    path
+        Target PNG; checked for writability at construction.
+    true_regions
+        Labelled collision regions (inclusive frame pairs) to shade beside the
+        detected ones; ``[]`` marks a negative video, ``None`` no labels.
+    title_note
+        Text for the title (e.g. success figures), or a callable that builds it at
+        close from the detected regions, the frame count and the fps, since the
+        detection is only known then.
+    size
+        Image size in pixels, (width, height).
+    """
+
+    def __init__(self, path: str | os.PathLike[str],
+                 true_regions: list[Region] | None = None,
+                 title_note: str | TitleNote | None = None,
+                 size: tuple[int, int] = (1200, 700)):
+        self.path = check_writable(path)
+        self.true_regions = true_regions
+        self.title_note = title_note
+        self.size = size
+        self._data: dict[str, list[Any]] = {}
+
+    def open(self, info: RunInfo) -> None:
+        self.info = info
+        self._data = {k: [] for k in _KEPT if k in (*info.columns, *info.debug_columns)}
+
+    def write(self, record: dict[str, Any], frame: Any = None) -> None:
+        for k, values in self._data.items():
+            values.append(record[k])
+
+    def close(self, partial: bool = False) -> None:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+        fig = self.figure(partial)
+        FigureCanvasAgg(fig)
+        with atomic_write(self.path, "wb") as f:
+            # No bbox_inches="tight": it would change the pixel size.
+            fig.savefig(f, format="png", dpi=100)
+
+    def abort(self) -> None:
+        self._data = {}
+
+    def _note(self, detected: list[Region]) -> str | None:
+        if callable(self.title_note):
+            return self.title_note(detected, len(self._data.get("frame", [])), self.info.fps)
+        return self.title_note
+
+    def figure(self, partial: bool = False) -> Figure:
+        """The figure of the frames written so far."""
+        # matplotlib is imported only when a plot is drawn: it costs every CLI start ~0.4 s.
+        from matplotlib.figure import Figure
+
+        d = self._data
+        frames = np.asarray(d.get("frame", []), dtype=float)
+        detected = _flag_regions(frames, d["alarm"]) if "alarm" in d else []
+        fig = Figure(figsize=(self.size[0] / 100, self.size[1] / 100), dpi=100)
+        top, bottom = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 2]})
+        for ax in (top, bottom):
+            if self.true_regions:
+                _shade(ax, self.true_regions, TRUTH_COLOR)
+            _shade(ax, detected, ALARM_COLOR)
+        self._signals_panel(top, frames)
+        self._direction_panel(bottom, frames)
+        self._axes(top, bottom, frames)
+        fig.suptitle(self._title(detected, partial))
+        fig.subplots_adjust(left=0.07, right=0.93, top=0.84, bottom=0.09, hspace=0.08)
+        return fig
+
+    def _line(self, ax: Axes, frames: np.ndarray, key: str, **style: Any) -> None:
+        # A model without this column (e.g. LGMD has no direction) just lacks the curve.
+        if key in self._data:
+            ax.plot(frames, _finite(self._data[key]), **style)
+
+    def _signals_panel(self, ax: Axes, frames: np.ndarray) -> None:
+        from matplotlib.patches import Patch
+
+        d = self._data
+        self._line(ax, frames, "membrane_potential", color="black", lw=1.4,
+                   label="membrane potential")
+        self._line(ax, frames, "threshold", color="#1f77b4", lw=1.0, ls="--", label="threshold")
+        if "spike" in d:
+            spikes = frames[np.asarray(d["spike"], dtype=bool)]
+            # Ticks in axes coordinates along the bottom, so they never hide the curves.
+            ax.vlines(spikes, 0.0, 0.06, transform=ax.get_xaxis_transform(), color="black",
+                      lw=1.2, label="spike")
+        handles, _ = ax.get_legend_handles_labels()
+        handles.append(Patch(color=ALARM_COLOR, alpha=SHADE_ALPHA, label="alarm region"))
+        if self.true_regions is not None:
+            handles.append(Patch(color=TRUTH_COLOR, alpha=SHADE_ALPHA, label="true region"))
+        ax.legend(handles=handles, loc="upper left", fontsize=8, ncol=len(handles))
+        ax.set_ylabel("membrane potential / threshold")
+        ax.grid(alpha=0.3)
+
+    def _direction_panel(self, ax: Axes, frames: np.ndarray) -> None:
+        d = self._data
+        self._line(ax, frames, "direction_h", color="#8c564b", lw=1.0,
+                   label="direction_h (X_lobh)")
+        self._line(ax, frames, "direction_v", color="#17becf", lw=1.0,
+                   label="direction_v (X_lobv)")
+        # Indicators as bars in the top strip of the panel (axes coordinates in y).
+        for (key, label), (lo, hi) in zip((("direction_ok", "I_D"), ("spike_ok", "I_P")),
+                                          ((0.90, 0.98), (0.80, 0.88)), strict=True):
+            if key not in d:
+                continue
+            for a, b in _flag_regions(frames, d[key]):
+                ax.axvspan(a - 0.5, b + 0.5, ymin=lo, ymax=hi, color=INDICATOR_COLORS[key], lw=0)
+            ax.text(1.005, (lo + hi) / 2, label, transform=ax.transAxes, va="center",
+                    fontsize=8, color=INDICATOR_COLORS[key])
+        lo, hi = ax.get_ylim()
+        ax.set_ylim(lo, hi + 0.3 * (hi - lo))  # room for the indicator strip above the curves
+        ax.axhline(0.0, color="grey", lw=0.6)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(loc="lower left", fontsize=8, ncol=2)
+        ax.set_ylabel("direction")
+        ax.grid(alpha=0.3)
+
+    def _axes(self, top: Axes, bottom: Axes, frames: np.ndarray) -> None:
+        fps = self.info.fps
+        bottom.set_xlabel("frame")
+        if len(frames):
+            top.set_xlim(frames[0] - 0.5, frames[-1] + 0.5)
+        if fps:
+            sec = top.secondary_xaxis("top", functions=(lambda f: f / fps, lambda s: s * fps))
+            sec.set_xlabel(f"time (s, {fps:g} fps)")
+
+    def _title(self, detected: list[Region], partial: bool) -> str:
+        shown = ", ".join(f"{a}-{b}" for a, b in detected) or "none"
+        lines = [f"{self.info.source}: collision alarm regions {shown}"]
+        if self.true_regions is not None:
+            truth = ", ".join(f"{a}-{b}" for a, b in self.true_regions) or "none (negative)"
+            lines[0] += f"; true {truth}"
+        note = self._note(detected)
+        if note:
+            lines.append(note)
+        if partial:
+            lines.append("partial run: frames processed before the stop")
+        return "\n".join(lines)

@@ -1,0 +1,239 @@
+"""``afvnn batch`` and ``afvnn report`` over small generated folders."""
+
+from __future__ import annotations
+
+import csv
+import json
+import xml.etree.ElementTree as ET
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+import pytest
+from click.testing import CliRunner, Result
+from conftest import ground_approach_frames, looming_frames, write_video
+
+from afvnn_cli.batch import find_videos, match_labels
+from afvnn_cli.cli.main import cli
+from afvnn_cli.errors import LabelsError
+from afvnn_cli.labels import read_labels
+
+# Per-run fields that legitimately differ between two identical evaluations.
+TIMING = ("seconds", "created", "jobs", "command")
+
+
+def _invoke(*args: str) -> Result:
+    return CliRunner().invoke(cli, ["batch", *args])
+
+
+def _labels(path: Path, rows: list[tuple[str, Any, Any]]) -> Path:
+    with path.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["video", "start_frame", "end_frame", "notes"])
+        for video, a, b in rows:
+            w.writerow([video, a, b, "ignored, with a comma"])
+    return path
+
+
+@pytest.fixture
+def folder(tmp_path: Path) -> Path:
+    """approach.avi (labelled 40-50), nested/loom.AVI (labelled 30-39), still.avi (negative)."""
+    d = tmp_path / "videos"
+    (d / "nested").mkdir(parents=True)
+    write_video(d / "approach.avi", ground_approach_frames(60, contact=50))
+    write_video(d / "nested" / "loom.AVI", looming_frames(40))
+    write_video(d / "still.avi", [np.full((128, 128), 120, np.uint8)] * 20)
+    (d / "notes.txt").write_text("not a video")
+    _labels(tmp_path / "labels.csv",
+            [("approach.avi", 40, 50), ("loom.AVI", 30, 39), ("still.avi", "", "")])
+    return d
+
+
+def _without_timing(doc: dict[str, Any]) -> dict[str, Any]:
+    doc = {k: v for k, v in doc.items() if k not in TIMING}
+    doc["videos"] = [{k: v for k, v in video.items() if k != "seconds"}
+                     for video in doc["videos"]]
+    return doc
+
+
+def test_find_videos_recursive_case_insensitive_sorted(folder: Path) -> None:
+    names = [p.relative_to(folder).as_posix() for p in find_videos(folder)]
+    assert names == ["approach.avi", "nested/loom.AVI", "still.avi"]
+
+
+def test_matching_by_name_and_by_path(folder: Path) -> None:
+    videos = find_videos(folder)
+    entries = match_labels(folder, videos, {"nested/loom.AVI": [(1, 2)], "gone.mp4": []})
+    by_name = {e.name: e for e in entries}
+    assert by_name["nested/loom.AVI"].truth == [(1, 2)]
+    assert by_name["gone.mp4"].path is None
+    assert by_name["approach.avi"].truth is None  # unlabelled
+    # A path under the folder wins over a file of that name deeper down ...
+    write_video(folder / "nested" / "still.avi", [np.zeros((16, 16), np.uint8)] * 3)
+    entries = match_labels(folder, find_videos(folder), {"still.avi": []})
+    assert [e.name for e in entries if e.truth is not None] == ["still.avi"]
+    # ... but a bare name found only deeper down, twice, is ambiguous.
+    (folder / "other").mkdir()
+    write_video(folder / "other" / "loom.AVI", [np.zeros((16, 16), np.uint8)] * 3)
+    with pytest.raises(LabelsError, match="several videos"):
+        match_labels(folder, find_videos(folder), {"loom.AVI": []})
+
+
+def test_serial_and_parallel_give_the_same_results(folder: Path, tmp_path: Path) -> None:
+    docs = []
+    for jobs in ("1", "2"):
+        out = tmp_path / f"r{jobs}.json"
+        res = _invoke(str(folder), "--labels", str(tmp_path / "labels.csv"), "--jobs", jobs,
+                      "--json", str(out), "--quiet")
+        assert res.exit_code == 0, res.output
+        docs.append(json.loads(out.read_text()))
+    assert _without_timing(docs[0]) == _without_timing(docs[1])
+    doc = docs[0]
+    assert [v["name"] for v in doc["videos"]] == ["approach.avi", "nested/loom.AVI", "still.avi"]
+    assert [v["frames"] for v in doc["videos"]] == [60, 40, 20]
+    assert doc["videos"][2]["truth"] == [] and doc["videos"][0]["truth"] == [[40, 50]]
+    assert doc["totals"]["videos"] == 3 and doc["totals"]["regions"] == 2
+    # Totals are the sums of the per-video frame counts.
+    assert doc["totals"]["fp"] == sum(v["metrics"]["fp"] for v in doc["videos"])
+    assert doc["command"].startswith("afvnn batch ")
+
+
+def test_corrupt_video_is_an_error_row_and_the_rest_go_on(folder: Path, tmp_path: Path) -> None:
+    (folder / "corrupt.mp4").write_bytes(b"\x00\x01 definitely not an mp4" * 50)
+    with (tmp_path / "labels.csv").open("a") as f:
+        f.write("corrupt.mp4,5,9,\nmissing.avi,,,\n")
+    paths = {k: tmp_path / f"r.{k}" for k in ("json", "xml", "md")}
+    res = _invoke(str(folder), "--labels", str(tmp_path / "labels.csv"), "--jobs", "2",
+                  "--json", str(paths["json"]), "--junit", str(paths["xml"]),
+                  "--markdown", str(paths["md"]), "--quiet")
+    assert res.exit_code == 1
+    assert "2 video(s) missing or not decodable" in res.stderr
+    doc = json.loads(paths["json"].read_text())
+    status = {v["name"]: v["status"] for v in doc["videos"]}
+    assert status == {"approach.avi": "ok", "corrupt.mp4": "error", "missing.avi": "missing",
+                      "nested/loom.AVI": "ok", "still.avi": "ok"}
+    corrupt = next(v for v in doc["videos"] if v["name"] == "corrupt.mp4")
+    assert "corrupt.mp4" in corrupt["error"] and corrupt["metrics"] is None
+    suite = ET.parse(paths["xml"]).getroot().find("testsuite")
+    assert suite is not None and suite.get("errors") == "2"
+    assert "| corrupt.mp4 | 0 | 5-9 | none | error: " in paths["md"].read_text()
+
+
+def test_unlabelled_video_is_run_not_scored(folder: Path, tmp_path: Path) -> None:
+    labels = _labels(tmp_path / "some.csv", [("still.avi", "", "")])
+    out = tmp_path / "r.json"
+    res = _invoke(str(folder), "--labels", str(labels), "--json", str(out), "--jobs", "1",
+                  "--quiet")
+    assert res.exit_code == 0, res.output
+    doc = json.loads(out.read_text())
+    assert {v["name"]: v["status"] for v in doc["videos"]} == {
+        "approach.avi": "unlabelled", "nested/loom.AVI": "unlabelled", "still.avi": "ok"}
+    assert doc["totals"]["videos"] == 1 and doc["totals"]["unlabelled"] == 2
+
+
+def test_per_video_outputs(folder: Path, tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    res = _invoke(str(folder), "--labels", str(tmp_path / "labels.csv"), "--out", str(out),
+                  "--csv", "--jobs", "1", "--json", str(tmp_path / "r.json"), "--quiet")
+    assert res.exit_code == 0, res.output
+    rows = list(csv.DictReader((out / "nested" / "loom.csv").open()))
+    assert len(rows) == 40 and rows[-1]["frame"] == "39"
+    doc = json.loads((tmp_path / "r.json").read_text())
+    assert doc["videos"][0]["outputs"] == {"csv": str(out / "approach.csv")}
+    assert len(list((out / "approach.csv").open())) == 61  # header + 60 frames
+
+
+def test_baseline_gate(folder: Path, tmp_path: Path) -> None:
+    labels = str(tmp_path / "labels.csv")
+    base = tmp_path / "base.json"
+    assert _invoke(str(folder), "--labels", labels, "--json", str(base), "--jobs", "1",
+                   "--quiet").exit_code == 0
+    held = _invoke(str(folder), "--labels", labels, "--baseline", str(base), "--jobs", "1",
+                   "--quiet")
+    assert held.exit_code == 0 and "no regression" in held.stderr
+    # A baseline in which loom scored higher than it does now: a drop, exit 1.
+    doc = json.loads(base.read_text())
+    loom = next(v for v in doc["videos"] if v["name"] == "nested/loom.AVI")
+    now_success = loom["metrics"]["success"]
+    loom["metrics"]["success"] = now_success + 0.5
+    better = tmp_path / "better.json"
+    better.write_text(json.dumps(doc))
+    worse = _invoke(str(folder), "--labels", labels, "--baseline", str(better), "--jobs", "1",
+                    "--quiet")
+    assert worse.exit_code == 1
+    assert f"regression: nested/loom.AVI: success {100 * (now_success + 0.5):.0f} %" in worse.stderr
+
+
+@pytest.mark.parametrize(("setup", "message"), [
+    ("no_folder", "folder not found"),
+    ("bad_labels", "missing column(s) end_frame"),
+    ("no_match", "none of the 1 videos"),
+    ("outputs_without_out", "need --out DIR"),
+    ("bad_baseline", "not valid JSON"),
+])
+def test_usage_and_input_errors_exit_2(folder: Path, tmp_path: Path, setup: str,
+                                       message: str) -> None:
+    labels = tmp_path / "labels.csv"
+    args = [str(folder), "--labels", str(labels), "--quiet"]
+    if setup == "no_folder":
+        args[0] = str(tmp_path / "nowhere")
+    elif setup == "bad_labels":
+        labels.write_text("video,start_frame\na.avi,1\n")
+    elif setup == "no_match":
+        _labels(labels, [("other.avi", 1, 2)])
+    elif setup == "outputs_without_out":
+        args.append("--csv")
+    else:
+        (tmp_path / "b.json").write_text("{")
+        args += ["--baseline", str(tmp_path / "b.json")]
+    res = _invoke(*args)
+    assert res.exit_code == 2
+    assert message in res.stderr and "Traceback" not in res.stderr
+
+
+def test_report_renders_saved_results(folder: Path, tmp_path: Path) -> None:
+    saved = tmp_path / "r.json"
+    md1, md2, xml2 = tmp_path / "a.md", tmp_path / "b.md", tmp_path / "b.xml"
+    assert _invoke(str(folder), "--labels", str(tmp_path / "labels.csv"), "--json", str(saved),
+                   "--markdown", str(md1), "--jobs", "1", "--quiet").exit_code == 0
+    res = CliRunner().invoke(cli, ["report", str(saved), "--markdown", str(md2),
+                                   "--junit", str(xml2), "--quiet"])
+    assert res.exit_code == 0, res.output
+    assert md2.read_text() == md1.read_text()
+    assert ET.parse(xml2).getroot().get("tests") == "3"
+    bad = CliRunner().invoke(cli, ["report", str(tmp_path / "absent.json")])
+    assert bad.exit_code == 2 and "results file not found" in bad.stderr
+
+
+def test_real_clips(real_clips: Path, tmp_path: Path) -> None:
+    """Two real clips (one positive, one negative) linked into a folder, with their label rows."""
+    labels = read_labels(real_clips / "labels.csv")
+    pos = next(v for v, r in sorted(labels.items()) if r)
+    neg = next(v for v, r in sorted(labels.items()) if not r)
+    d = tmp_path / "clips"
+    d.mkdir()
+    for name in (pos, neg):
+        (d / name).symlink_to(real_clips / name)
+    # Keep the real file's extra columns (kind, source, license, notes): they must be ignored.
+    with (real_clips / "labels.csv").open(newline="", encoding="utf-8-sig") as f:
+        rows = list(csv.reader(f))
+    with (tmp_path / "two.csv").open("w", newline="", encoding="utf-8") as f:
+        csv.writer(f).writerows([rows[0], *(r for r in rows[1:] if r[0] in (pos, neg))])
+    out = tmp_path / "r.json"
+    res = _invoke(str(d), "--labels", str(tmp_path / "two.csv"), "--json", str(out),
+                  "--jobs", "1", "--quiet")
+    assert res.exit_code == 0, res.output
+    doc = json.loads(out.read_text())
+    assert [v["name"] for v in doc["videos"]] == sorted((pos, neg))
+    for video in doc["videos"]:
+        cap = cv2.VideoCapture(str(real_clips / video["name"]))
+        assert abs(video["frames"] - cap.get(cv2.CAP_PROP_FRAME_COUNT)) <= 2
+        cap.release()
+        assert video["truth"] == [list(r) for r in labels[video["name"]]]
+    by_name = {v["name"]: v for v in doc["videos"]}
+    assert by_name[pos]["metrics"]["success"] in (0.0, 0.5, 1.0)
+    assert by_name[neg]["metrics"]["success"] is None
+    # On a negative every alarm is a false alarm.
+    assert by_name[neg]["metrics"]["false_alarms"] == by_name[neg]["detected"]
+    assert doc["totals"]["videos"] == 2 and doc["totals"]["negatives"] == 1
