@@ -4,8 +4,9 @@ The worker, :func:`evaluate_video`, is a plain top-level function of picklable
 arguments and result, so any executor (process pool today, Dask later) can run it.
 
 Matching rule: a label naming a relative path (``sub/clip.mp4``) matches that
-path under the folder; a bare name matches the file of that name anywhere under
-it, and it is an error when two files share it. A video under the folder with no
+path under the folder (which wins over same-named files deeper down); a bare
+name otherwise matches the file of that name anywhere under it, and it is an
+error when two files share it. A video under the folder with no
 label is still run (status ``unlabelled``: regions and outputs, no score); a
 labelled video absent from the folder becomes an error row (status ``missing``).
 """
@@ -148,6 +149,19 @@ def match_labels(folder: str | Path, videos: Sequence[Path], labels: Labels) -> 
     return sorted(entries, key=lambda e: e.name)
 
 
+def output_stems(names: Sequence[str], out: Path) -> dict[str, str]:
+    """Where each video's outputs go: ``out/<path under the folder without extension>``.
+
+    Videos that would share a stem (``clip.mp4`` and ``clip.avi``) keep their
+    extension in it instead (``clip.mp4.csv``), so no output overwrites another.
+    """
+    stems = {name: Path(name).with_suffix("").as_posix() for name in names}
+    taken: dict[str, int] = {}
+    for stem in stems.values():
+        taken[stem] = taken.get(stem, 0) + 1
+    return {name: str(out / (stem if taken[stem] == 1 else name)) for name, stem in stems.items()}
+
+
 def init_worker(progress_queue: Any = None) -> None:
     """Process-pool initializer: one OpenCV thread per worker, Ctrl-C left to the parent."""
     global _progress_queue
@@ -236,12 +250,20 @@ def run_tasks(tasks: Sequence[VideoTask], jobs: int,
                                initializer=init_worker, initargs=(q,))
     try:
         with _sigint_ignored():  # the workers start (on submit) with Ctrl-C ignored
-            pending: set[Future[VideoResult]] = {pool.submit(evaluate_video, t) for t in tasks}
+            owner: dict[Future[VideoResult], VideoTask] = {
+                pool.submit(evaluate_video, t): t for t in tasks}
+        pending = set(owner)
         while pending:
             done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
             _drain(q, progress)
-            for fut in sorted(done, key=lambda f: f.result().name):
-                yield fut.result()
+            for fut in sorted(done, key=lambda f: owner[f].name):
+                exc = fut.exception()
+                if exc is None:
+                    yield fut.result()
+                else:  # the worker died (a crashing decoder): an error row, not a lost batch
+                    task = owner[fut]
+                    yield VideoResult(task.name, task.path,
+                                      error=f"worker process failed: {type(exc).__name__}: {exc}")
     except BaseException:
         # Workers ignore SIGINT; those mid-video finish it, queued videos never start.
         pool.shutdown(wait=False, cancel_futures=True)

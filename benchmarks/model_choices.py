@@ -100,6 +100,50 @@ def _cell(t: Any) -> str:
             f"{t.negatives_alarmed}/{t.negatives} | {t.false_alarms}")
 
 
+def potentials(clips: list) -> None:
+    """Peak membrane potential before contact on approaches vs on negatives, per reading."""
+    print("\n| reading | approach: peak Y_lob before contact | negatives: peak Y_lob | "
+          "approach: min Y_lob |")
+    print("|---|---|---|---|")
+    for name in ("default (table1.yaml)", "as printed (literal.yaml)", "correlator_sign=+1",
+                 "lobula_input=difference"):
+        params = Params().replace(**READINGS[name])
+        pos, neg, low = [], [], []
+        for _, frames, truth in clips:
+            model = AFVNNModel(params)
+            y = np.array([model.step(f[None])["membrane_potential"][0] for f in frames])
+            if truth:
+                a, b = truth[0]
+                pos.append(y[a:b + 1].max())
+                low.append(y[a:b + 1].min())
+            else:
+                neg.append(y.max())
+        print(f"| {name} | {np.median(pos):+.2f} (median) | {np.median(neg):+.2f} (median), "
+              f"{max(neg):+.2f} (max) | {np.median(low):+.2f} (median) |")
+
+
+def directions() -> None:
+    """Share of frames whose direction lies within 45 degrees of a translating bar's."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    from conftest import bar_frames
+
+    print("\n| reading | frames within 45 deg of the bar's motion (8 directions) |")
+    print("|---|---|")
+    for name in ("default (table1.yaml)", "direction_input=difference", "direction_sign=+1"):
+        params = Params().replace(**READINGS[name])
+        hits = total = 0
+        for angle in range(0, 360, 45):
+            model = AFVNNModel(params)
+            for f in bar_frames(angle):
+                r = model.step(f[None])
+                h, v = r["direction_h"][0], r["direction_v"][0]
+                if abs(h) + abs(v) > 1e-3:
+                    err = (np.degrees(np.arctan2(v, h)) - angle + 180) % 360 - 180
+                    hits += abs(err) <= 45
+                    total += 1
+        print(f"| {name} | {100 * hits / total:.0f} % of {total} |")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     here = Path(__file__).resolve().parents[1]
@@ -129,6 +173,9 @@ def main(argv: list[str] | None = None) -> int:
     print("\nPer scenario (x = positive missed or negative alarmed), default reading:")
     for scen, marks in failures.get("default (table1.yaml)", {}).items():
         print(f"  {scen:18s} {''.join(marks)}")
+    if not args.only:
+        potentials(clips)
+        directions()
     return 0
 
 

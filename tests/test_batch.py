@@ -14,7 +14,7 @@ import pytest
 from click.testing import CliRunner, Result
 from conftest import ground_approach_frames, looming_frames, write_video
 
-from afvnn_cli.batch import find_videos, match_labels
+from afvnn_cli.batch import find_videos, match_labels, output_stems
 from afvnn_cli.cli.main import cli
 from afvnn_cli.errors import LabelsError
 from afvnn_cli.labels import read_labels
@@ -80,6 +80,14 @@ def test_matching_by_name_and_by_path(folder: Path) -> None:
         match_labels(folder, find_videos(folder), {"loom.AVI": []})
 
 
+def test_output_stems_never_collide(tmp_path: Path) -> None:
+    stems = output_stems(["a/clip.mp4", "a/clip.avi", "b/clip.mp4", "x.avi"], tmp_path)
+    assert stems == {"a/clip.mp4": str(tmp_path / "a/clip.mp4"),
+                     "a/clip.avi": str(tmp_path / "a/clip.avi"),
+                     "b/clip.mp4": str(tmp_path / "b/clip"),
+                     "x.avi": str(tmp_path / "x")}
+
+
 def test_serial_and_parallel_give_the_same_results(folder: Path, tmp_path: Path) -> None:
     docs = []
     for jobs in ("1", "2"):
@@ -135,13 +143,18 @@ def test_unlabelled_video_is_run_not_scored(folder: Path, tmp_path: Path) -> Non
 def test_per_video_outputs(folder: Path, tmp_path: Path) -> None:
     out = tmp_path / "out"
     res = _invoke(str(folder), "--labels", str(tmp_path / "labels.csv"), "--out", str(out),
-                  "--csv", "--jobs", "1", "--json", str(tmp_path / "r.json"), "--quiet")
+                  "--csv", "--mcap", "--plot", "--jobs", "1", "--json", str(tmp_path / "r.json"),
+                  "--quiet")
     assert res.exit_code == 0, res.output
     rows = list(csv.DictReader((out / "nested" / "loom.csv").open()))
     assert len(rows) == 40 and rows[-1]["frame"] == "39"
     doc = json.loads((tmp_path / "r.json").read_text())
-    assert doc["videos"][0]["outputs"] == {"csv": str(out / "approach.csv")}
+    assert doc["videos"][0]["outputs"] == {
+        kind: str(out / f"approach.{ext}") for kind, ext in
+        (("csv", "csv"), ("mcap", "mcap"), ("plot", "png"))}
     assert len(list((out / "approach.csv").open())) == 61  # header + 60 frames
+    assert (out / "still.mcap").read_bytes()[:5] == b"\x89MCAP"
+    assert (out / "still.png").read_bytes()[:4] == b"\x89PNG"
 
 
 def test_baseline_gate(folder: Path, tmp_path: Path) -> None:

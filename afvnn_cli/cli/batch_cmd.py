@@ -25,6 +25,7 @@ from afvnn_cli.batch import (
     VideoTask,
     find_videos,
     match_labels,
+    output_stems,
     run_tasks,
     video_record,
 )
@@ -194,9 +195,9 @@ def batch(ctx: click.Context, folder: str, labels_path: str, out_dir: str | None
     out = _prepare_out(out_dir, outputs)
     entries = _entries(folder, labels_path)
     runnable = [e for e in entries if e.path is not None]
-    tasks = [VideoTask(e.name, str(e.path), params,
-                       str(out / Path(e.name).with_suffix("")) if out and outputs else None,
-                       outputs, truth=e.truth) for e in runnable]
+    stems = output_stems([e.name for e in runnable], out) if out and outputs else {}
+    tasks = [VideoTask(e.name, str(e.path), params, stems.get(e.name), outputs, truth=e.truth)
+             for e in runnable]
     results: dict[str, VideoResult] = {}
     interrupted = False
     with batch_progress(progress_enabled(quiet), runnable) as (on_frames, on_video):
