@@ -29,8 +29,9 @@ def param_options(f: Callable[..., Any]) -> Callable[..., Any]:
     f = click.option("--set", "assignments", multiple=True, metavar="KEY=VALUE",
                      help=_set_help())(f)
     f = click.option("--params", "params_file", type=click.Path(dir_okay=False),
-                     help="Parameter YAML (keys as in configs/table1.yaml); default: the "
-                          "paper's Table 1.")(f)
+                     help="Parameter YAML (keys as in configs/table1.yaml; keys left out keep "
+                          "their defaults: the paper's Table 1 and the readings of "
+                          "docs/model.md).")(f)
     return f
 
 
