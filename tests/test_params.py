@@ -96,3 +96,15 @@ def test_params_cli_show_validate_and_errors(tmp_path):
     assert "'N_p'" in res.output and "Traceback" not in res.output
     res = runner.invoke(cli, ["params", "show", "--set", "tau"])
     assert res.exit_code == 2 and "KEY=VALUE" in res.output
+
+
+def test_params_cli_lgmd_table():
+    runner = CliRunner()
+    shown = runner.invoke(cli, ["params", "show", "--model", "lgmd", "--yaml", "--set", "W_I=0.5"])
+    assert shown.exit_code == 0 and "W_I: 0.5" in shown.output and "tau" not in shown.output
+    ok = runner.invoke(cli, ["params", "validate", "--model", "lgmd",
+                             str(CONFIGS / "lgmd.yaml")])
+    assert ok.exit_code == 0
+    # an LGMD file is not an AFVNN table
+    bad = runner.invoke(cli, ["params", "validate", str(CONFIGS / "lgmd.yaml")])
+    assert bad.exit_code == 2 and "unknown parameter" in bad.output

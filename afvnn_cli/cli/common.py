@@ -35,8 +35,10 @@ def param_options(f: Callable[..., Any]) -> Callable[..., Any]:
     return f
 
 
-def resolve_params(params_file: str | None, assignments: tuple[str, ...]) -> Params:
-    params = load_params(params_file)
+def resolve_params(params_file: str | None, assignments: tuple[str, ...],
+                   cls: type[Any] = Params) -> Any:
+    """The table ``cls`` from its defaults, then ``--params FILE``, then each ``--set``."""
+    params = load_params(params_file, cls=cls)
     if not assignments:
         return params
     changes = dict(parse_assignment(a) for a in assignments)

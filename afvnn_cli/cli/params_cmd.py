@@ -6,8 +6,12 @@ import click
 import yaml
 from rich.table import Table
 
-from afvnn_cli.cli.common import console, param_options, resolve_params
+from afvnn_cli.cli.common import console, resolve_params
+from afvnn_cli.models import PARAM_TABLES
 from afvnn_cli.params import describe, format_value, load_params
+
+_model = click.option("--model", type=click.Choice(sorted(PARAM_TABLES)), default="afvnn",
+                      show_default=True, help="Whose table: AFVNN's or the LGMD baseline's.")
 
 
 @click.group()
@@ -16,28 +20,38 @@ def params() -> None:
 
 
 @params.command("show")
-@param_options
+@_model
+@click.option("--params", "params_file", type=click.Path(dir_okay=False),
+              help="Parameter YAML to apply over the defaults.")
+@click.option("--set", "assignments", multiple=True, metavar="KEY=VALUE",
+              help="Override one parameter (repeatable).")
 @click.option("--yaml", "as_yaml", is_flag=True, help="Print as YAML, ready to edit.")
-def show(params_file: str | None, assignments: tuple[str, ...], as_yaml: bool) -> None:
-    """Print the effective parameters: defaults, overridden by --params and --set."""
-    p = resolve_params(params_file, assignments)
+def show(model: str, params_file: str | None, assignments: tuple[str, ...],
+         as_yaml: bool) -> None:
+    """Print the effective parameters: defaults, overridden by --params and --set.
+
+    A '*' marks a value that differs from the default.
+    """
+    cls = PARAM_TABLES[model]
+    p = resolve_params(params_file, assignments, cls)
     values = p.to_dict()
     if as_yaml:
         click.echo(yaml.safe_dump(values, sort_keys=False), nl=False)
         return
-    table = Table(title="AFVNN / AVCDM parameters")
-    for col in ("key", "value", "default", "allowed", "source", "meaning"):
+    table = Table(title=f"{model} parameters")
+    for col in ("key", "value", "allowed", "source", "meaning"):
         table.add_column(col, overflow="fold")
-    for key, default, bounds, source, help_text in describe():
+    for key, default, bounds, source, help_text in describe(cls):
         value = format_value(values[key])
-        mark = "" if value == default else "[bold yellow]*[/]"
-        table.add_row(key, value + mark, default, bounds, source, help_text)
+        mark = "" if value == default else " [bold yellow]*[/]"
+        table.add_row(key, value + mark, bounds, source, help_text)
     console.print(table)
 
 
 @params.command("validate")
+@_model
 @click.argument("file", type=click.Path(dir_okay=False))
-def validate_cmd(file: str) -> None:
+def validate_cmd(model: str, file: str) -> None:
     """Check FILE; exit 0 when valid, 2 with the offending key when not."""
-    load_params(file)
-    console.print(f"{file}: valid")
+    load_params(file, cls=PARAM_TABLES[model])
+    console.print(f"{file}: valid {model} parameters")

@@ -13,8 +13,12 @@ from typing import Any
 from afvnn_cli.models.afvnn import AFVNNModel
 from afvnn_cli.models.base import Model
 from afvnn_cli.models.lgmd import LgmdModel
+from afvnn_cli.models.lgmd_params import LgmdParams
+from afvnn_cli.params import Params
 
 MODELS: dict[str, Callable[..., Model]] = {"afvnn": AFVNNModel, "lgmd": LgmdModel}
+#: Each model's parameter table, for ``afvnn params show --model NAME``.
+PARAM_TABLES: dict[str, type] = {"afvnn": Params, "lgmd": LgmdParams}
 
 
 def make_model(name: str, params: Any = None, batch: int = 1) -> Model:
@@ -30,4 +34,4 @@ def make_model(name: str, params: Any = None, batch: int = 1) -> Model:
     return factory(params, batch=batch)
 
 
-__all__ = ["MODELS", "Model", "make_model"]
+__all__ = ["MODELS", "PARAM_TABLES", "Model", "make_model"]
