@@ -28,6 +28,14 @@ def check_writable(path: str | os.PathLike[str]) -> Path:
         raise OutputError(f"output directory does not exist: {parent}")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise OutputError(f"output directory is not writable: {parent}")
+    # os.access trusts permission bits, which root bypasses; a read-only mount or a
+    # pseudo file system (/sys) refuses even root, so try a file for real.
+    try:
+        fd, probe = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".probe", dir=parent)
+    except OSError as exc:
+        raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from None
+    os.close(fd)
+    os.unlink(probe)
     return path
 
 

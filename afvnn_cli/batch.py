@@ -1,7 +1,9 @@
-"""Many videos: find them, match them to labels, run detection in worker processes.
+"""Many videos: find them, match them to labels, run detection on each.
 
 The worker, :func:`evaluate_video`, is a plain top-level function of picklable
-arguments and result, so any executor (process pool today, Dask later) can run it.
+arguments and result, so any executor (:mod:`afvnn_cli.executors`: a process
+pool or a Dask cluster) can run it. It runs every model of the task over one
+decode of the video and returns one small :class:`VideoResult` per model.
 
 Matching rule: a label naming a relative path (``sub/clip.mp4``) matches that
 path under the folder (which wins over same-named files deeper down); a bare
@@ -13,29 +15,24 @@ labelled video absent from the folder becomes an error row (status ``missing``).
 
 from __future__ import annotations
 
-import contextlib
-import multiprocessing as mp
-import queue
-import signal
-import threading
+import os
 import time
-from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import cv2
-
+from afvnn_cli.cli.model_options import per_model_path
 from afvnn_cli.errors import AfvnnError, LabelsError, VideoError
 from afvnn_cli.evaluation.metrics import VideoScore, score_video
-from afvnn_cli.evaluation.reports import score_to_dict
+from afvnn_cli.evaluation.reports import merge_models, score_to_dict
 from afvnn_cli.labels import Labels
+from afvnn_cli.models import make_model
 from afvnn_cli.params import Params
-from afvnn_cli.pipeline import run
+from afvnn_cli.pipeline import run_models
 from afvnn_cli.writers.csv_writer import CSVWriter
 from afvnn_cli.writers.mcap_writer import MCAPWriter
-from afvnn_cli.writers.plot import PlotWriter
+from afvnn_cli.writers.plot import MultiPlotWriter, PlotWriter
 
 VIDEO_EXTENSIONS = frozenset(
     (".mp4", ".avi", ".mov", ".mkv", ".m4v", ".mpg", ".mpeg", ".wmv", ".webm")
@@ -45,13 +42,15 @@ OUTPUT_SUFFIX = {"csv": ".csv", "mcap": ".mcap", "plot": ".png"}
 
 OK, ERROR, MISSING, UNLABELLED = "ok", "error", "missing", "unlabelled"
 
+Region = tuple[int, int]
+Progress = Callable[[str, int], None]
+
 # Frames between two progress messages from a worker: often enough for a smooth
 # bar, rare enough that the queue costs nothing next to the model.
 _PROGRESS_EVERY = 10
-_progress_queue: Any = None
-# "spawn" gives each worker a fresh interpreter: no OpenCV thread pool or rich
-# console state inherited from the parent, and the same start-up on every OS.
-_START_METHOD = "spawn"
+#: Set in a pool worker by :func:`afvnn_cli.executors.init_worker`: where
+#: :func:`evaluate_video` sends its progress when called without a callback.
+worker_progress: Progress | None = None
 
 
 @dataclass(frozen=True)
@@ -63,24 +62,42 @@ class VideoTask:
     params: Params
     out_stem: str | None = None
     outputs: tuple[str, ...] = ()
-    model: str = "afvnn"
-    truth: list[tuple[int, int]] | None = None  # shaded in the plot
+    models: tuple[str, ...] = ("afvnn",)
+    truth: list[Region] | None = None  # shaded in the plot
+    #: Parameter tables of the models other than afvnn (``params``), by name.
+    tables: dict[str, Any] = field(default_factory=dict)
+
+    def table(self, model: str) -> Any:
+        """The parameter table of ``model`` (None: its defaults)."""
+        return self.params if model == "afvnn" else self.tables.get(model)
 
 
 @dataclass
 class VideoResult:
-    """What a worker sends back: regions and counts, never per-frame data."""
+    """What a worker sends back for one model: regions and counts, never per-frame data.
+
+    ``done`` is False for a row made up by the executor (a video not run, a
+    worker that died): such a video is run again by ``--resume``.
+    """
 
     name: str
     path: str
     frames: int = 0
     fps: float | None = None
     frame_count: int | None = None
-    regions: list[tuple[int, int]] = field(default_factory=list)
+    regions: list[Region] = field(default_factory=list)
     seconds: float = 0.0
     outputs: dict[str, str] = field(default_factory=dict)
     error: str | None = None
     interrupted: bool = False
+    model: str = "afvnn"
+    done: bool = True
+
+
+def failed(task: VideoTask, error: str) -> list[VideoResult]:
+    """Error rows, one per model, for a video whose worker never reported."""
+    return [VideoResult(task.name, task.path, error=error, model=m, done=False)
+            for m in task.models]
 
 
 @dataclass(frozen=True)
@@ -162,145 +179,108 @@ def output_stems(names: Sequence[str], out: Path) -> dict[str, str]:
     return {name: str(out / (stem if taken[stem] == 1 else name)) for name, stem in stems.items()}
 
 
-def init_worker(progress_queue: Any = None) -> None:
-    """Process-pool initializer: one OpenCV thread per worker, Ctrl-C left to the parent."""
-    global _progress_queue
-    cv2.setNumThreads(1)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _progress_queue = progress_queue
+def task_outputs(task: VideoTask) -> dict[str, dict[str, str]]:
+    """Per model, the output files of ``task`` by kind.
 
-
-def _sinks(task: VideoTask) -> tuple[list[Any], dict[str, str]]:
-    sinks: list[Any] = []
-    written: dict[str, str] = {}
-    if task.out_stem is None:
-        return sinks, written
-    Path(task.out_stem).parent.mkdir(parents=True, exist_ok=True)
-    for kind in task.outputs:
-        path = task.out_stem + OUTPUT_SUFFIX[kind]
-        if kind == "csv":
-            sinks.append(CSVWriter(path))
-        elif kind == "mcap":
-            sinks.append(MCAPWriter(path))
-        else:
-            sinks.append(PlotWriter(path, task.truth))
-        written[kind] = path
-    return sinks, written
-
-
-def evaluate_video(task: VideoTask,
-                   progress: Callable[[str, int], None] | None = None) -> VideoResult:
-    """Run detection over one video; never raises for a bad video (``error`` is set).
-
-    ``progress(name, frames_done)`` is called every few frames; in a pool worker
-    set up by :func:`init_worker` the counts go to the parent through its queue.
+    CSV and MCAP are per model (``clip.afvnn.csv``, ``clip.lgmd.csv`` when there
+    are several); the plot is one PNG showing every model.
     """
-    result = VideoResult(task.name, task.path)
-    if progress is None and _progress_queue is not None:
-        progress = _queue_progress
+    if task.out_stem is None:
+        return {m: {} for m in task.models}
+    n = len(task.models)
+    return {m: {kind: (task.out_stem + OUTPUT_SUFFIX[kind]) if kind == "plot" else
+                str(per_model_path(task.out_stem + OUTPUT_SUFFIX[kind], m, n))
+                for kind in task.outputs}
+            for m in task.models}
+
+
+def _sinks(task: VideoTask, written: dict[str, dict[str, str]]) -> list[list[Any]]:
+    if task.out_stem is None:
+        return [[] for _ in task.models]
+    Path(task.out_stem).parent.mkdir(parents=True, exist_ok=True)
+    plot = (MultiPlotWriter(task.out_stem + OUTPUT_SUFFIX["plot"], task.models, task.truth)
+            if "plot" in task.outputs and len(task.models) > 1 else None)
+    sinks: list[list[Any]] = []
+    for m in task.models:
+        mine: list[Any] = []
+        for kind, path in written[m].items():
+            if kind == "csv":
+                mine.append(CSVWriter(path))
+            elif kind == "mcap":
+                mine.append(MCAPWriter(path))
+            else:
+                mine.append(plot.sink(m) if plot else PlotWriter(path, task.truth))
+        sinks.append(mine)
+    return sinks
+
+
+def evaluate_video(task: VideoTask, progress: Progress | None = None) -> list[VideoResult]:
+    """Run every model of ``task`` over one decode of its video, one result per model.
+
+    Never raises for a bad video (``error`` is set). ``progress(name, frames_done)``
+    is called every few frames (default: :data:`worker_progress`, set in a pool worker).
+    """
+    results = [VideoResult(task.name, task.path, model=m) for m in task.models]
+    progress = progress or worker_progress
     start = time.perf_counter()
 
     def tick(done: int, total: int | None) -> None:
         if progress is not None and (done % _PROGRESS_EVERY == 0 or done == total):
             progress(task.name, done)
 
+    error = None
     try:
-        sinks, written = _sinks(task)
-        run_result = run(task.path, task.params, sinks, tick, model=task.model)
+        written = task_outputs(task)
+        models = [make_model(m, task.table(m)) for m in task.models]
+        runs = run_models(task.path, models, _sinks(task, written), tick)
     except AfvnnError as exc:
-        result.error = str(exc)
+        error = str(exc)
     except OSError as exc:
-        result.error = f"cannot write outputs: {exc.strerror or exc}"
+        error = f"cannot write outputs: {exc.strerror or exc}"
     except Exception as exc:  # one broken video must not stop the batch
-        result.error = f"internal error: {type(exc).__name__}: {exc}"
+        error = f"internal error: {type(exc).__name__}: {exc}"
     else:
-        result.frames = run_result.frames
-        result.fps = run_result.info.fps
-        result.frame_count = run_result.info.frame_count
-        result.regions = [(int(a), int(b)) for a, b in run_result.regions]
-        result.outputs = written
-        result.error = run_result.error
-        result.interrupted = run_result.interrupted
-    result.seconds = time.perf_counter() - start
-    return result
+        for result, run in zip(results, runs, strict=True):
+            result.frames = run.frames
+            result.fps = run.info.fps
+            result.frame_count = run.info.frame_count
+            result.regions = [(int(a), int(b)) for a, b in run.regions]
+            result.outputs = written[result.model]
+            result.error = run.error
+            result.interrupted = run.interrupted
+    seconds = time.perf_counter() - start
+    for result in results:
+        result.seconds = seconds
+        result.error = result.error or error
+    return results
 
 
-def _queue_progress(name: str, done: int) -> None:
-    with contextlib.suppress(Exception):  # progress is cosmetic; never fail a video on it
-        _progress_queue.put_nowait((name, done))
-
-
-def run_tasks(tasks: Sequence[VideoTask], jobs: int,
-              progress: Callable[[str, int], None] | None = None) -> Iterator[VideoResult]:
-    """Yield results as videos finish; ``jobs == 1`` runs in this process.
-
-    On Ctrl-C pending videos are cancelled and :class:`KeyboardInterrupt` is
-    raised after the results already yielded, so the caller can keep them.
-    """
-    if jobs <= 1 or len(tasks) <= 1:
-        for task in tasks:
-            res = evaluate_video(task, progress)
-            if res.interrupted:  # an unfinished video is not a result
-                raise KeyboardInterrupt
-            yield res
-        return
-    ctx = mp.get_context(_START_METHOD)
-    q = ctx.Queue() if progress is not None else None
-    pool = ProcessPoolExecutor(min(jobs, len(tasks)), mp_context=ctx,
-                               initializer=init_worker, initargs=(q,))
+def source_stat(path: str | os.PathLike[str]) -> dict[str, int] | None:
+    """Size and modification time of a video, the key ``--resume`` checks; None if gone."""
     try:
-        with _sigint_ignored():  # the workers start (on submit) with Ctrl-C ignored
-            owner: dict[Future[VideoResult], VideoTask] = {
-                pool.submit(evaluate_video, t): t for t in tasks}
-        pending = set(owner)
-        while pending:
-            done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
-            _drain(q, progress)
-            for fut in sorted(done, key=lambda f: owner[f].name):
-                exc = fut.exception()
-                if exc is None:
-                    yield fut.result()
-                else:  # the worker died (a crashing decoder): an error row, not a lost batch
-                    task = owner[fut]
-                    yield VideoResult(task.name, task.path,
-                                      error=f"worker process failed: {type(exc).__name__}: {exc}")
-    except BaseException:
-        # Workers ignore SIGINT; those mid-video finish it, queued videos never start.
-        pool.shutdown(wait=False, cancel_futures=True)
-        raise
-    finally:
-        if q is not None:
-            q.close()
-    pool.shutdown()
+        st = os.stat(path)
+    except OSError:
+        return None
+    return {"size": st.st_size, "mtime_ns": st.st_mtime_ns}
 
 
-@contextlib.contextmanager
-def _sigint_ignored() -> Iterator[None]:
-    """Ignore SIGINT while worker processes are started.
+def video_row(entry: Entry, results: Sequence[VideoResult] | None, models: Sequence[str],
+              tolerance: int) -> tuple[dict[str, Any], dict[str, VideoScore]]:
+    """A video's record of the results document, for one model or several, and its scores.
 
-    A terminal's Ctrl-C reaches the whole process group; a spawned worker that
-    inherits the ignored signal never raises KeyboardInterrupt, not even while
-    it is still importing (before :func:`init_worker` runs).
+    One model: the record of :func:`video_record`. Several: their records merged
+    (:func:`~afvnn_cli.evaluation.reports.merge_models`). A video that really ran
+    (not a made-up error row) also records its file's ``source`` size and mtime.
     """
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
-
-
-def _drain(q: Any, progress: Callable[[str, int], None] | None) -> None:
-    if q is None or progress is None:
-        return
-    while True:
-        try:
-            name, done = q.get_nowait()
-        except queue.Empty:
-            return
-        progress(name, done)
+    records, scores = {}, {}
+    for i, m in enumerate(models):
+        records[m], score = video_record(entry, results[i] if results else None, tolerance)
+        if score is not None:
+            scores[m] = score
+    record = records[models[0]] if len(models) == 1 else merge_models(records)
+    if results and all(r.done for r in results) and entry.path is not None:
+        record["source"] = source_stat(entry.path)
+    return record, scores
 
 
 def video_record(entry: Entry, result: VideoResult | None,

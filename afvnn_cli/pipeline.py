@@ -17,11 +17,12 @@ import numpy as np
 import pandas as pd
 
 from afvnn_cli.errors import OutputError, ParamError, VideoTruncatedError
+from afvnn_cli.interrupt import between_frames
 from afvnn_cli.models import Model, make_model
 from afvnn_cli.params import Params, ParamTable
 from afvnn_cli.regions import regions_from_flags
 from afvnn_cli.version import __version__
-from afvnn_cli.video import Frame, VideoSource
+from afvnn_cli.video import Frame, VideoSource, prefetch
 from afvnn_cli.writers.base import RunInfo, Sink
 
 Progress = Callable[[int, "int | None"], None]
@@ -83,7 +84,8 @@ def run_frames_multi(
     of each result is the wall-clock time of the shared pass.
     """
     keys = [(*info.columns, *info.debug_columns) for info in infos]
-    stores: list[dict[str, list[Any]]] = [{k: [] for k in ks} for ks in keys]
+    # One tuple per frame, in ``keys`` order; the table is built once at the end.
+    stores: list[list[tuple[Any, ...]]] = [[] for _ in keys]
     interrupted, error = False, None
     start = time.perf_counter()
     opened: list[list[Sink]] = [[] for _ in models]
@@ -93,14 +95,15 @@ def run_frames_multi(
                 sink.open(info)
                 mine.append(sink)
         try:
-            for frame in frames:
-                for model, ks, store, mine in zip(models, keys, stores, opened, strict=True):
-                    out = model.step(frame.gray[None])
+            lanes = list(zip(models, keys, stores, opened, strict=True))
+            for frame in between_frames(frames):
+                gray = frame.gray[None]
+                for model, ks, store, mine in lanes:
+                    out = model.step(gray)
                     record: dict[str, Any] = {"frame": frame.index, "time_s": frame.time_s}
                     for k in ks[2:]:
-                        record[k] = out[k][0].item()
-                    for k in ks:
-                        store[k].append(record[k])
+                        record[k] = out[k].item()  # (1,) array -> Python scalar
+                    store.append(tuple(record.values()))
                     for sink in mine:
                         sink.write(record, frame.gray)
                 if progress is not None:
@@ -121,7 +124,7 @@ def run_frames_multi(
     seconds = time.perf_counter() - start
     results = []
     for info, ks, store in zip(infos, keys, stores, strict=True):
-        table = pd.DataFrame(store, columns=list(ks))
+        table = pd.DataFrame.from_records(store, columns=list(ks), nrows=len(store))
         results.append(RunResult(
             info=info,
             table=table,
@@ -191,10 +194,14 @@ def run_models(
         )
         for m in models
     ]
-    # Peek the first frame so that an empty video fails before any output is opened.
-    it = iter(video)
-    first = next(it)
-    return run_frames_multi(_chain(first, it), infos, models, sinks_per_model, progress)
+    # Decode on a reader thread, overlapping the models; closing joins it.
+    it = prefetch(video)
+    try:
+        # Peek the first frame so that an empty video fails before any output is opened.
+        first = next(it)
+        return run_frames_multi(_chain(first, it), infos, models, sinks_per_model, progress)
+    finally:
+        it.close()
 
 
 def _chain(first: Frame, rest: Iterable[Frame]) -> Iterable[Frame]:

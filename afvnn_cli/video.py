@@ -8,14 +8,20 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Iterator
+import queue
+import threading
+from collections.abc import Generator, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TypeVar
 
 import cv2
 import numpy as np
 
 from afvnn_cli.errors import VideoError, VideoTruncatedError
+from afvnn_cli.video_files import check_video_file
+
+T = TypeVar("T")
 
 
 @dataclass(frozen=True)
@@ -91,13 +97,7 @@ class VideoSource:
         self.size = size
         is_file = isinstance(self.source, str) and "://" not in self.source
         if is_file:
-            path = Path(self.source)
-            if not path.exists():
-                raise VideoError(f"video not found: {self.source}")
-            if path.is_dir():
-                raise VideoError(f"is a directory, not a video: {self.source}")
-            if not os.access(path, os.R_OK):
-                raise VideoError(f"cannot read video (permission denied): {self.source}")
+            check_video_file(self.source)
         self._is_file = is_file
         self._cap = cv2.VideoCapture(self.source)
         if not self._cap.isOpened():
@@ -158,3 +158,69 @@ class VideoSource:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+_END = object()
+# How often a reader blocked on a full queue checks whether the consumer has gone.
+_POLL_S = 0.05
+
+
+def prefetch(items: Iterable[T], depth: int = 4) -> Generator[T, None, None]:
+    """Iterate ``items`` on a reader thread, at most ``depth`` items ahead of the caller.
+
+    Decoding (OpenCV releases the GIL) then overlaps with the caller's work. The
+    items arrive in order; an exception raised by ``items`` (``VideoError``,
+    ``VideoTruncatedError``, anything) is re-raised here after the items produced
+    before it. The reader thread is joined whenever this generator ends:
+    exhausted, failed, closed early (``close()``, ``break``, garbage collection)
+    or interrupted by Ctrl-C; ``items``, if a generator, is closed on the reader
+    thread, so a :class:`VideoSource` always releases its capture.
+
+    Parameters
+    ----------
+    items
+        Any iterable; it is only touched by the reader thread.
+    depth
+        Capacity of the queue between the threads (>= 1).
+    """
+    if depth < 1:
+        raise ValueError(f"prefetch depth must be >= 1, got {depth}")
+    slots: queue.Queue[tuple[object, BaseException | None]] = queue.Queue(maxsize=depth)
+    stop = threading.Event()
+
+    def put(entry: tuple[object, BaseException | None]) -> bool:
+        while not stop.is_set():
+            try:
+                slots.put(entry, timeout=_POLL_S)
+                return True
+            except queue.Full:
+                continue
+        return False
+
+    def read() -> None:
+        source = iter(items)
+        try:
+            for item in source:
+                if not put((item, None)):
+                    return
+            put((_END, None))
+        except BaseException as exc:  # handed to the consumer, re-raised there
+            put((_END, exc))
+        finally:
+            close = getattr(source, "close", None)
+            if close is not None:
+                close()
+
+    reader = threading.Thread(target=read, name="afvnn-prefetch", daemon=True)
+    reader.start()
+    try:
+        while True:
+            item, error = slots.get()
+            if item is _END:
+                if error is not None:
+                    raise error
+                return
+            yield item  # type: ignore[misc]
+    finally:
+        stop.set()
+        reader.join()

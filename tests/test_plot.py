@@ -15,9 +15,17 @@ from test_mcap import FPS, ScriptedModel, images, scripted_info
 
 from afvnn_cli.cli.detect import score_note
 from afvnn_cli.cli.main import cli
-from afvnn_cli.pipeline import frames_from_arrays, run_frames
+from afvnn_cli.models.lgmd import LgmdModel
+from afvnn_cli.pipeline import frames_from_arrays, run_frames, run_frames_multi
 from afvnn_cli.video import Frame
-from afvnn_cli.writers.plot import ALARM_COLOR, SHADE_ALPHA, TRUTH_COLOR, PlotWriter
+from afvnn_cli.writers.plot import (
+    ALARM_COLOR,
+    MODEL_ALARM_COLORS,
+    SHADE_ALPHA,
+    TRUTH_COLOR,
+    MultiPlotWriter,
+    PlotWriter,
+)
 
 
 def shade_pixels(png: np.ndarray, color: str, tol: int = 6) -> int:
@@ -145,3 +153,54 @@ def test_interrupted_run_still_plots_and_failed_run_does_not(tmp_path: Path) -> 
     sink.open(scripted_info(model, 40))
     sink.abort()
     assert not (tmp_path / "fail.png").exists()
+
+
+class ScriptedLgmd(ScriptedModel):
+    """LGMD's columns, scripted like ScriptedModel."""
+
+    name = "lgmd"
+    columns = LgmdModel.columns
+    debug_columns = LgmdModel.debug_columns
+
+
+def test_two_models_share_one_png_with_both_alarm_colours(tmp_path: Path) -> None:
+    afvnn, lgmd = ScriptedModel(ALARMS), ScriptedLgmd([0] * 20 + [1] * 8 + [0] * 12)
+    plot = MultiPlotWriter(tmp_path / "both.png", ["afvnn", "lgmd"], [(25, 32)])
+    run_frames_multi(frames_from_arrays(images(40), FPS),
+                     [scripted_info(m, 40) for m in (afvnn, lgmd)], [afvnn, lgmd],
+                     [[plot.sink("afvnn")], [plot.sink("lgmd")]])
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["both.png"]
+    png = cv2.imread(str(tmp_path / "both.png"))
+    assert png.shape == (900, 1200, 3)
+    # AFVNN's alarm (5-10) in its panel and the direction panel, LGMD's (20-27) in its own.
+    assert shade_pixels(png, MODEL_ALARM_COLORS["afvnn"]) > 5000
+    assert shade_pixels(png, MODEL_ALARM_COLORS["lgmd"]) > 5000
+    fig = plot.figure()
+    top, middle, bottom = fig.axes[:3]
+    assert [line.get_label() for line in top.get_lines()][:2] == [
+        "membrane potential Y_lob", "threshold"]
+    assert [line.get_label() for line in middle.get_lines()][:2] == [
+        "LGMD potential κ", "spike threshold T_s"]
+    assert bottom.get_ylabel() == "direction"
+    title = fig.texts[0].get_text()
+    assert "AFVNN alarms 5-10" in title and "LGMD alarms 20-27" in title
+
+
+def test_two_model_plot_is_not_written_when_the_run_fails(tmp_path: Path) -> None:
+    afvnn, lgmd = ScriptedModel(ALARMS), ScriptedLgmd(ALARMS)
+    plot = MultiPlotWriter(tmp_path / "both.png", ["afvnn", "lgmd"])
+    for model in (afvnn, lgmd):
+        plot.sink(model.name).open(scripted_info(model, 40))
+    plot.sink("afvnn").close()
+    plot.sink("lgmd").abort()
+    assert not (tmp_path / "both.png").exists()
+
+
+def test_detect_with_two_models_writes_one_plot(tmp_path: Path) -> None:
+    video = write_video(tmp_path / "clip.avi", looming_frames(30), FPS)
+    res = CliRunner().invoke(cli, ["detect", str(video), "--model", "afvnn,lgmd", "--plot",
+                                   str(tmp_path / "both.png"), "--csv", str(tmp_path / "r.csv")])
+    assert res.exit_code == 0, res.output
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "both.png", "clip.avi", "r.afvnn.csv", "r.lgmd.csv"]
+    assert cv2.imread(str(tmp_path / "both.png")).shape == (900, 1200, 3)

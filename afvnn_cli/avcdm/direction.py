@@ -2,9 +2,21 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from afvnn_cli.core.shunting import shunting_step
+
+
+@functools.lru_cache(maxsize=8)
+def _tilings(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """0/1 matrices summing ``n`` cells in runs of 8: the plain and the offset-by-4 tiling."""
+    plain = np.kron(np.eye(n // 8), np.ones(8))
+    offset = np.zeros(((n - 8) // 8, n))
+    for i in range(offset.shape[0]):
+        offset[i, 4 + 8 * i:12 + 8 * i] = 1.0
+    return plain, offset
 
 
 def block_sums(grid: np.ndarray) -> np.ndarray:
@@ -12,6 +24,7 @@ def block_sums(grid: np.ndarray) -> np.ndarray:
 
     The plain tiling gives ``mn/16`` blocks; the tiling offset by 4 cells, leaving
     out the 4 outer rows and columns, gives ``(m-4)(n-4)/16`` (Missler & Kamangar).
+    Each tiling is a product with 0/1 matrices, rows then columns.
 
     Returns
     -------
@@ -19,12 +32,10 @@ def block_sums(grid: np.ndarray) -> np.ndarray:
         Shape ``(..., mn/16 + (m-4)(n-4)/16)``; plain blocks first, row-major.
     """
     *lead, R, S = grid.shape
-    plain = grid.reshape(*lead, R // 8, 8, S // 8, 8).sum(axis=(-3, -1))
-    inner = grid[..., 4:R - 4, 4:S - 4]
-    offset = inner.reshape(*lead, (R - 8) // 8, 8, (S - 8) // 8, 8).sum(axis=(-3, -1))
-    return np.concatenate(
-        [plain.reshape(*lead, -1), offset.reshape(*lead, -1)], axis=-1
-    )
+    (rp, ro), (cp, co) = _tilings(R), _tilings(S)
+    plain = rp @ grid @ cp.T
+    offset = ro @ grid @ co.T
+    return np.concatenate([plain.reshape(*lead, -1), offset.reshape(*lead, -1)], axis=-1)
 
 
 class DirectionBlocks:
@@ -36,27 +47,31 @@ class DirectionBlocks:
 
     def __init__(self, A: float, B: float, dt: float, form: str, mode: str):
         self.A, self.B, self.dt, self.form, self.mode = A, B, dt, form, mode
-        self._prev: tuple[np.ndarray, np.ndarray] | None = None
-        self._X: tuple[np.ndarray, np.ndarray] | None = None
+        self._prev: np.ndarray | None = None
+        self._X: np.ndarray | None = None
 
-    def step(self, m2h: np.ndarray, m2v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def step(self, m2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Returns ``(X_lobh, X_lobv, winner)`` of the block with the largest ``|Xh| + |Xv|``.
 
-        Shapes ``(B,)``; ``winner`` indexes :func:`block_sums`' blocks.
+        Parameters
+        ----------
+        m2
+            ``(m2h, m2v)`` of Eq. (12), shape ``(B, 2, 2m, 2n)``.
+
+        Returns
+        -------
+        tuple
+            Shapes ``(B,)``; ``winner`` indexes :func:`block_sums`' blocks.
         """
-        h, v = block_sums(m2h), block_sums(m2v)
-        if self._prev is None:
-            self._prev = (h, v)
-            self._X = (np.zeros_like(h), np.zeros_like(v))
-        if self.mode == "difference":
-            uh, uv = h - self._prev[0], v - self._prev[1]
-        else:
-            uh, uv = h, v
-        self._prev = (h, v)
-        Xh = shunting_step(self._X[0], uh, self.A, self.B, self.dt, self.form)
-        Xv = shunting_step(self._X[1], uv, self.A, self.B, self.dt, self.form)
-        self._X = (Xh, Xv)
-        winner = np.argmax(np.abs(Xh) + np.abs(Xv), axis=-1)
-        take = np.take_along_axis
-        return (take(Xh, winner[..., None], -1)[..., 0], take(Xv, winner[..., None], -1)[..., 0],
-                winner)
+        hv = block_sums(m2)  # (B, 2, blocks): m_lobh, m_lobv
+        if self._prev is None or self._X is None:
+            self._prev = hv
+            self._X = np.zeros_like(hv)
+        u = hv - self._prev if self.mode == "difference" else hv
+        self._prev = hv
+        X = self._X = shunting_step(self._X, u, self.A, self.B, self.dt, self.form)
+        size = np.abs(X[:, 0])
+        size += np.abs(X[:, 1])
+        winner = np.argmax(size, axis=-1)
+        picked = X[np.arange(X.shape[0]), :, winner]  # (B, 2)
+        return picked[:, 0], picked[:, 1], winner

@@ -64,6 +64,7 @@ class AdaptiveThreshold:
         y_hat = relative_change(y, y_bar, self.eps)
         sigma = threshold(y, y_hat, self.tau)
         s = spikes(y, sigma, self.spike_at_zero)
-        self.history = np.roll(self.history, 1, axis=0)
+        # Shift in place (NumPy copies overlapping slices safely): row 0 becomes Y_lob(k).
+        self.history[1:] = self.history[:-1]
         self.history[0] = y
         return sigma, s, y_hat, y_bar

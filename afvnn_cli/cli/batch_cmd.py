@@ -23,11 +23,11 @@ from afvnn_cli.batch import (
     Entry,
     VideoResult,
     VideoTask,
+    failed,
     find_videos,
     match_labels,
     output_stems,
-    run_tasks,
-    video_record,
+    video_row,
 )
 from afvnn_cli.cli.common import (
     console,
@@ -36,36 +36,51 @@ from afvnn_cli.cli.common import (
     progress_enabled,
     resolve_params,
 )
+from afvnn_cli.cli.model_options import build_models, model_options
 from afvnn_cli.errors import EXIT_INTERRUPTED, EXIT_PROCESSING, LabelsError, OutputError, VideoError
-from afvnn_cli.evaluation.metrics import totals
+from afvnn_cli.evaluation.metrics import VideoScore, totals
 from afvnn_cli.evaluation.reports import (
-    HEADERS,
+    headers,
+    model_names,
     read_json,
     regressions,
     results_document,
+    right_aligned,
     table_rows,
     totals_lines,
+    write_json,
     write_reports,
 )
+from afvnn_cli.executors import EXECUTORS, import_distributed, run_tasks
 from afvnn_cli.labels import read_labels
+from afvnn_cli.resume import reusable, run_settings
 from afvnn_cli.version import __version__
 
 Doc = dict[str, Any]
 
 
 def print_results(doc: Doc) -> None:
-    """The per-video table and the totals, on the terminal."""
+    """The per-video table and the totals, on the terminal.
+
+    With several models only their regions and success are columns (the
+    paper's layout, to fit a terminal); the Markdown report has them all.
+    """
+    cols = headers(doc)
+    keep = [i for i, h in enumerate(cols)
+            if len(model_names(doc)) == 1 or not h.endswith(_TERMINAL_DROPS)]
     table = Table(title="afvnn batch results")
-    for h in HEADERS:
-        right = h in ("frames", "success", "false alarms")
-        table.add_column(h, justify="right" if right else "left",
-                         overflow="fold", min_width=12 if h == "video" else None)
+    for i in keep:
+        table.add_column(cols[i], justify="right" if right_aligned(cols[i]) else "left",
+                         overflow="fold", min_width=12 if cols[i] == "video" else None)
     style = {"ok": None, "unlabelled": "dim", "error": "red", "missing": "red"}
     for video, row in zip(doc["videos"], table_rows(doc), strict=True):
-        table.add_row(*row, style=style[video["status"]])
+        table.add_row(*(row[i] for i in keep), style=style[video["status"]])
     console.print(table)
     for line in totals_lines(doc):
         console.print(line, markup=False)
+
+
+_TERMINAL_DROPS = (" latency", " false alarms")
 
 
 def command_line(ctx: click.Context) -> str:
@@ -79,6 +94,8 @@ def command_line(ctx: click.Context) -> str:
             continue
         elif isinstance(p, click.Option) and p.is_flag:
             argv.append(p.opts[-1])
+        elif isinstance(value, list):  # --model, parsed into names
+            argv += [p.opts[-1], ",".join(value)]
         else:
             for v in value if isinstance(value, tuple) else (value,):
                 argv += [p.opts[-1], str(v)]
@@ -98,10 +115,10 @@ def _frame_total(entries: list[Entry]) -> int | None:
 @contextmanager
 def batch_progress(enabled: bool, entries: list[Entry]
                    ) -> Iterator[tuple[Callable[[str, int], None] | None,
-                                   Callable[[VideoResult], None]]]:
+                                   Callable[[list[VideoResult]], None]]]:
     """Two bars, videos and frames; yields (per-frame callback, per-video callback)."""
     if not enabled:
-        yield None, lambda result: None
+        yield None, lambda results: None
         return
     done: dict[str, int] = {}
     with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
@@ -113,8 +130,8 @@ def batch_progress(enabled: bool, entries: list[Entry]
             done[name] = count
             bar.update(frames, completed=sum(done.values()))
 
-        def on_video(result: VideoResult) -> None:
-            on_frames(result.name, result.frames)
+        def on_video(results: list[VideoResult]) -> None:
+            on_frames(results[0].name, results[0].frames)
             bar.advance(videos)
 
         yield on_frames, on_video
@@ -145,6 +162,32 @@ def _entries(folder: str, labels_path: str) -> list[Entry]:
     return entries
 
 
+def _document(entries: list[Entry], results: dict[str, list[VideoResult]],
+              tasks: dict[str, VideoTask], final: bool, meta: dict[str, Any]) -> Doc:
+    """The results document of the videos done so far (``final``: of every video).
+
+    ``meta`` holds the document's run fields, among them ``models`` and ``tolerance``.
+
+    In the final document a video that never ran is an error row ``not run:
+    interrupted``; before that it is left out, so the file lists what completed.
+    """
+    names, records = meta["models"], []
+    scores: dict[str, list[VideoScore]] = {m: [] for m in names}
+    for e in entries:
+        result = results.get(e.name)
+        if e.path is not None and result is None:
+            if not final:
+                continue
+            result = failed(tasks[e.name], "not run: interrupted")
+        record, score = video_row(e, result, names, meta["tolerance"])
+        records.append(record)
+        for m, s in score.items():
+            scores[m].append(s)
+    summed = (totals(scores[names[0]]) if len(names) == 1
+              else {m: totals(scores[m]) for m in names})
+    return results_document(records, summed, **meta)
+
+
 @click.command()
 @click.argument("folder", type=click.Path())
 @click.option("--labels", "labels_path", required=True, type=click.Path(),
@@ -153,39 +196,66 @@ def _entries(folder: str, labels_path: str) -> list[Entry]:
               help="Directory for per-video outputs (--csv/--mcap/--plot), named after the "
                    "video's path under FOLDER; created if missing.")
 @click.option("-j", "--jobs", type=click.IntRange(min=1), default=None,
-              help="Worker processes (default: the number of CPUs).")
+              help="Worker processes (default: the number of CPUs); with --executor dask "
+                   "and no --scheduler, the workers of the local Dask cluster.")
 @param_options
+@model_options
 @click.option("--csv", "csv_out", is_flag=True, help="Per-frame CSV of every video into --out.")
 @click.option("--mcap", "mcap_out", is_flag=True, help="An MCAP of every video into --out.")
 @click.option("--plot", "plot_out", is_flag=True,
-              help="A PNG plot of every video (true regions shaded) into --out.")
+              help="A PNG plot of every video (true regions shaded; with several models one "
+                   "panel each) into --out.")
 @click.option("--junit", "junit_path", type=click.Path(dir_okay=False),
               help="JUnit XML: one test case per true region and per negative video.")
 @click.option("--markdown", "markdown_path", type=click.Path(dir_okay=False),
               help="Markdown report (also appended to $GITHUB_STEP_SUMMARY when set).")
 @click.option("--json", "json_path", type=click.Path(dir_okay=False),
-              help="Everything machine-readable; input of 'afvnn report' and --baseline.")
+              help="Everything machine-readable, rewritten after every video; input of "
+                   "'afvnn report', --baseline and --resume.")
+@click.option("--resume", is_flag=True,
+              help="Continue the run whose --json results are at the given path: videos it "
+                   "finished with the same models, parameters and file (size, mtime) are "
+                   "not run again.")
 @click.option("--baseline", "baseline_path", type=click.Path(dir_okay=False),
               help="Earlier --json results: exit 1 if any success drops or a false alarm is new.")
 @click.option("--tolerance", type=click.IntRange(min=0), default=0, show_default=True,
               help="Frames an alarm may start or end outside a true region.")
+@click.option("--executor", type=click.Choice(EXECUTORS), default="local", show_default=True,
+              help="local: a process pool on this machine; dask: a Dask cluster (needs "
+                   "pip install 'afvnn[dask]'; workers read the videos by path).")
+@click.option("--scheduler", metavar="ADDRESS",
+              help="With --executor dask: an existing scheduler, e.g. tcp://host:8786 "
+                   "(default: start a local cluster of --jobs workers).")
+@click.option("--dashboard", is_flag=True, help="With --executor dask: serve the Dask dashboard.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar and no results table.")
 @click.pass_context
 def batch(ctx: click.Context, folder: str, labels_path: str, out_dir: str | None,
-          jobs: int | None, params_file: str | None, assignments: tuple[str, ...], csv_out: bool,
-          mcap_out: bool, plot_out: bool,
-          junit_path: str | None, markdown_path: str | None, json_path: str | None,
-          baseline_path: str | None, tolerance: int, quiet: bool) -> None:
+          jobs: int | None, params_file: str | None, assignments: tuple[str, ...],
+          model_names: list[str], lgmd_params_file: str | None, csv_out: bool,
+          mcap_out: bool, plot_out: bool, junit_path: str | None, markdown_path: str | None,
+          json_path: str | None, resume: bool, baseline_path: str | None, tolerance: int,
+          executor: str, scheduler: str | None, dashboard: bool, quiet: bool) -> None:
     """Run detection over every video under FOLDER and score it against --labels.
 
     Videos are found by extension, recursively, and matched to the labels by file
     name (or by path under FOLDER). Unlabelled videos are run but not scored;
     labelled videos that are missing, and videos that cannot be decoded, become
-    error rows. Exit 0 when all went well, 1 when a video failed or (with
-    --baseline) a result regressed, 2 for usage, configuration or I/O errors.
+    error rows. With --model afvnn,lgmd both models run over one decode of each
+    video and the reports put them side by side. Exit 0 when all went well, 1
+    when a video failed or (with --baseline) a result regressed, 2 for usage,
+    configuration or I/O errors, 130 when interrupted (--resume continues).
     """
     started = time.perf_counter()
     params = resolve_params(params_file, assignments)
+    built = build_models(model_names, params, lgmd_params_file)
+    tables = {"afvnn": params, **{m.name: m.params for m in built}}
+    if executor != "dask" and (scheduler or dashboard):
+        raise click.UsageError("--scheduler and --dashboard need --executor dask")
+    if executor == "dask":
+        import_distributed()
+    if resume and not json_path:
+        raise click.UsageError("--resume needs --json PATH: the results file of the run "
+                               "to continue")
     baseline = read_json(baseline_path) if baseline_path else None
     for path in (junit_path, markdown_path, json_path):
         if path:
@@ -196,38 +266,47 @@ def batch(ctx: click.Context, folder: str, labels_path: str, out_dir: str | None
     entries = _entries(folder, labels_path)
     runnable = [e for e in entries if e.path is not None]
     stems = output_stems([e.name for e in runnable], out) if out and outputs else {}
-    tasks = [VideoTask(e.name, str(e.path), params, stems.get(e.name), outputs, truth=e.truth)
-             for e in runnable]
-    results: dict[str, VideoResult] = {}
+    extra = {m: t for m, t in tables.items() if m != "afvnn"}
+    tasks = {e.name: VideoTask(e.name, str(e.path), params, stems.get(e.name), outputs,
+                               tuple(model_names), e.truth, extra) for e in runnable}
+    settings = run_settings(model_names, tables)
+    results: dict[str, list[VideoResult]] = {}
+    if resume and json_path and Path(json_path).exists():
+        results = reusable(read_json(json_path), list(tasks.values()), settings)
+    meta = dict(version=__version__, command=command_line(ctx), folder=str(folder),
+                labels=str(labels_path), **settings, tolerance=tolerance,
+                executor=executor, jobs=jobs or os.cpu_count())
+
+    def document(final: bool, interrupted: bool = False) -> Doc:
+        return _document(entries, results, tasks, final, {
+            **meta, "interrupted": interrupted, "complete": final and not interrupted,
+            "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            "seconds": round(time.perf_counter() - started, 3)})
+
+    todo = [t for name, t in tasks.items() if name not in results]
     interrupted = False
     with batch_progress(progress_enabled(quiet), runnable) as (on_frames, on_video):
+        for done in results.values():
+            on_video(done)
         try:
-            for result in run_tasks(tasks, jobs or os.cpu_count() or 1, on_frames):
-                results[result.name] = result
+            for result in run_tasks(todo, jobs or os.cpu_count() or 1, on_frames, executor,
+                                    scheduler, dashboard, _announce):
+                results[result[0].name] = result
                 on_video(result)
+                if json_path:  # what completed so far, for --resume after a crash
+                    write_json(document(final=False), json_path)
         except KeyboardInterrupt:
             interrupted = True
-    records, scores = [], []
-    for e in entries:
-        result = results.get(e.name)
-        if e.path is not None and result is None:
-            result = VideoResult(e.name, str(e.path), error="not run: interrupted")
-        record, score = video_record(e, result, tolerance)
-        records.append(record)
-        if score is not None:
-            scores.append(score)
-    doc = results_document(
-        records, totals(scores), version=__version__, command=command_line(ctx),
-        folder=str(folder), labels=str(labels_path), model="afvnn", params=params.to_dict(),
-        tolerance=tolerance, jobs=jobs or os.cpu_count(), interrupted=interrupted,
-        created=datetime.now(timezone.utc).isoformat(timespec="seconds"),
-        seconds=round(time.perf_counter() - started, 3),
-    )
+    doc = document(final=True, interrupted=interrupted)
     for warning in write_reports(doc, markdown_path, junit_path, json_path):
         click.echo(f"afvnn: warning: {warning}", err=True)
     if not quiet:
         print_results(doc)
     _exit(doc, baseline, interrupted)
+
+
+def _announce(message: str) -> None:
+    click.echo(f"afvnn: {message}", err=True)
 
 
 def _exit(doc: Doc, baseline: Doc | None, interrupted: bool) -> None:

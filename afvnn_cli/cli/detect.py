@@ -26,7 +26,7 @@ from afvnn_cli.pipeline import RunResult, run_models
 from afvnn_cli.video import describe_source
 from afvnn_cli.writers.csv_writer import CSVWriter
 from afvnn_cli.writers.mcap_writer import MCAPWriter
-from afvnn_cli.writers.plot import PlotWriter, Region, TitleNote
+from afvnn_cli.writers.plot import MultiPlotWriter, PlotWriter, Region, TitleNote
 
 
 def _seconds(result: RunResult, frame: int) -> str:
@@ -145,8 +145,9 @@ def score_note(truth: list[Region]) -> TitleNote:
 @param_options
 @model_options
 @click.option("--csv", "csv_path", type=click.Path(dir_okay=False),
-              help="Write the per-frame signals to this CSV. With several models every "
-                   "output is per model: run.csv -> run.afvnn.csv, run.lgmd.csv.")
+              help="Write the per-frame signals to this CSV. With several models the CSV "
+                   "and MCAP are per model (run.csv -> run.afvnn.csv, run.lgmd.csv); the "
+                   "plot is one PNG with a panel per model.")
 @click.option("--mcap", "mcap_path", type=click.Path(dir_okay=False),
               help="Write an MCAP (Foxglove, mcap CLI): /afvnn/signals per frame with the "
                    "debug columns, /afvnn/alarm on state changes, run metadata.")
@@ -185,16 +186,21 @@ def detect(source: str, params_file: str | None, assignments: tuple[str, ...],
         paths = output_paths(source, out, csv=csv_path, mcap=mcap_path, png=plot_path)
         # Every writer checks its path now, before a single frame is decoded.
         sinks_per_model, written = [], []
+        note = score_note(truth) if truth is not None else None
+        # Several models share one PNG (a panel each) instead of a PNG per model.
+        shared = (MultiPlotWriter(paths.pop("png"), [m.name for m in models], truth, note)
+                  if "png" in paths and len(models) > 1 else None)
+        if shared is not None:
+            written.append(shared.path)
         for model in models:
             mine = {kind: per_model_path(p, model.name, len(models)) for kind, p in paths.items()}
             written += mine.values()
-            sinks = []
+            sinks = [shared.sink(model.name)] if shared is not None else []
             if "csv" in mine:
                 sinks.append(CSVWriter(mine["csv"]))
             if "mcap" in mine:
                 sinks.append(MCAPWriter(mine["mcap"], frames=mcap_frames))
             if "png" in mine:
-                note = score_note(truth) if truth is not None else None
                 sinks.append(PlotWriter(mine["png"], truth, note))
             sinks_per_model.append(sinks)
         with frame_progress(progress_enabled(quiet), "detect") as progress:

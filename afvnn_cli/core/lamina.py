@@ -2,21 +2,34 @@
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
+# The 8 neighbours of Eq. (3), centre excluded; 1/8 is a power of two, so the
+# weighted sum equals the plain sum divided by 8 exactly.
+_NEIGHBOURS = np.ones((3, 3))
+_NEIGHBOURS[1, 1] = 0.0
 
-def cartridges(p: np.ndarray, w: np.ndarray) -> np.ndarray:
+
+def cartridges(p: np.ndarray, w: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """Eq. (2): each 8x8 photoreceptor block feeds a 6x6 patch of cartridges.
 
     ``X[6i+k, 6j+l] = sum_{u,v=0..2} w[u, v] * p[8i+k+u, 8j+l+v]`` for ``0 <= k, l < 6``:
     a "valid" 3x3 filter inside each block, so blocks never mix.
+
+    One 3x3 correlation over the whole stack, read at the block interiors: the
+    window of an interior pixel never leaves its own 8x8 block, so neither the
+    image border nor the next stream of the stack (images are stacked as rows)
+    reaches the result.
 
     Parameters
     ----------
     p
         Photoreceptor signals, shape ``(..., M, N)`` with ``M, N`` multiples of 8.
     w
-        The 3x3 weights ``w_uv``.
+        The 3x3 weights ``w_uv``, float64.
+    out
+        Optional float64 array of the result's shape to write into.
 
     Returns
     -------
@@ -25,13 +38,63 @@ def cartridges(p: np.ndarray, w: np.ndarray) -> np.ndarray:
     """
     *lead, M, N = p.shape
     m, n = M // 8, N // 8
-    blocks = p.reshape(*lead, m, 8, n, 8)
-    X = np.zeros((*lead, m, 6, n, 6), dtype=p.dtype)
-    for u in range(3):
-        for v in range(3):
-            if w[u, v] != 0.0:
-                X += w[u, v] * blocks[..., :, u:u + 6, :, v:v + 6]
-    return X.reshape(*lead, 6 * m, 6 * n)
+    if p.dtype != np.float64 or not p.flags.c_contiguous:
+        p = np.ascontiguousarray(p, dtype=np.float64)
+    flat = p.reshape(-1, N)
+    full = cv2.filter2D(flat, cv2.CV_64F, w, borderType=cv2.BORDER_REPLICATE)
+    inner = full.reshape(*lead, m, 8, n, 8)[..., 1:7, :, 1:7]
+    if out is None:
+        out = np.empty((*lead, 6 * m, 6 * n))
+    out.reshape(*lead, m, 6, n, 6)[...] = inner
+    return out
+
+
+class NeighbourMean:
+    """The mean of the 8 neighbours of every cartridge, for stacks of one fixed shape.
+
+    Works on grids stored with a one-cell frame of padding, ``(..., R + 2, S + 2)``
+    (see :meth:`padded`), so that each call is one 3x3 filter (Eq. 3) and the
+    padding keeps the filter from mixing the streams of a stack. ``border`` says
+    what lies outside the grid: ``"replicate"`` repeats the edge, ``"zero"`` puts
+    zeros (still dividing by 8), ``"mean-existing"`` averages only the neighbours
+    that exist.
+    """
+
+    def __init__(self, shape: tuple[int, ...], border: str):
+        *lead, R, S = shape
+        self.border = border
+        self.shape = (*lead, R + 2, S + 2)
+        self._full = np.empty(self.shape)
+        self._kernel = _NEIGHBOURS / 8.0 if border != "mean-existing" else _NEIGHBOURS
+        self._count: np.ndarray | None = None
+        if border == "mean-existing":
+            count = np.full((R, S), 8.0)
+            count[0, :] = count[-1, :] = count[:, 0] = count[:, -1] = 5.0
+            count[0, 0] = count[0, -1] = count[-1, 0] = count[-1, -1] = 3.0
+            self._count = count
+
+    def padded(self) -> np.ndarray:
+        """A zeroed padded grid; write the values into ``[..., 1:-1, 1:-1]``."""
+        return np.zeros(self.shape)
+
+    def __call__(self, pad: np.ndarray) -> np.ndarray:
+        """The neighbour means of the grid held in ``pad``'s interior.
+
+        Fills ``pad``'s frame as ``border`` says. The result is a view into a
+        buffer of this object, overwritten by the next call.
+        """
+        if self.border == "replicate":
+            pad[..., 0, 1:-1] = pad[..., 1, 1:-1]
+            pad[..., -1, 1:-1] = pad[..., -2, 1:-1]
+            pad[..., :, 0] = pad[..., :, 1]
+            pad[..., :, -1] = pad[..., :, -2]
+        width = self.shape[-1]
+        cv2.filter2D(pad.reshape(-1, width), cv2.CV_64F, self._kernel,
+                     dst=self._full.reshape(-1, width), borderType=cv2.BORDER_CONSTANT)
+        inner = self._full[..., 1:-1, 1:-1]
+        if self._count is not None:
+            np.divide(inner, self._count, out=inner)
+        return inner
 
 
 def neighbour_mean(E: np.ndarray, border: str) -> np.ndarray:
@@ -41,22 +104,10 @@ def neighbour_mean(E: np.ndarray, border: str) -> np.ndarray:
     ``"zero"`` puts zeros (still dividing by 8), ``"mean-existing"`` averages only
     the neighbours that exist.
     """
-    pad = [(0, 0)] * (E.ndim - 2) + [(1, 1), (1, 1)]
-    padded = np.pad(E, pad, mode="edge" if border == "replicate" else "constant")
-    R, S = E.shape[-2:]
-    total = -E.copy()
-    for du in range(3):
-        for dv in range(3):
-            total += padded[..., du:du + R, dv:dv + S]
-    if border != "mean-existing":
-        return total / 8.0
-    count = np.full((R, S), 8.0)
-    count[0, :] -= 3
-    count[-1, :] -= 3
-    count[:, 0] -= 3
-    count[:, -1] -= 3
-    count[0, 0] = count[0, -1] = count[-1, 0] = count[-1, -1] = 3
-    return total / count
+    nm = NeighbourMean(E.shape, border)
+    pad = nm.padded()
+    pad[..., 1:-1, 1:-1] = E
+    return nm(pad)
 
 
 def excitatory_flow(E: np.ndarray, E_prev: np.ndarray, border: str) -> np.ndarray:

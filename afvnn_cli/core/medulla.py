@@ -1,4 +1,11 @@
-"""Medulla: synthetic Reichardt correlators (Eq. 5, 6) and direction potentials (Eq. 11, 12)."""
+"""Medulla: synthetic Reichardt correlators (Eq. 5, 6) and direction potentials (Eq. 11, 12).
+
+Every quantity of Eq. (5) and (12) is bilinear in an LMC block now and the same
+block one frame earlier, and only needs four linear features of each 3x3 block:
+its centre ``c``, its sum ``S`` and the two axis projections ``h``, ``v`` of its
+neighbours (Fig. 3). :func:`block_features` computes them with one matrix
+product; the stepper keeps last frame's features instead of last frame's LMCs.
+"""
 
 from __future__ import annotations
 
@@ -6,11 +13,71 @@ import numpy as np
 
 _D = np.sqrt(0.5)  # cos(pi/4) = sin(pi/4)
 
+#: Rows of :func:`block_features`: centre, sum, horizontal and vertical projection.
+CENTRE, SUM, H, V = range(4)
 
-def _blocks(x: np.ndarray) -> np.ndarray:
-    """View LMCs ``(..., 6m, 6n)`` as 3x3 blocks ``(..., 2m, 3, 2n, 3)``."""
+# Weights of each feature over a 3x3 block, row-major (u, v); rows grow downward.
+# Neighbour angles: up-left 3pi/4, up pi/2, up-right pi/4, right 0,
+# down-right -pi/4, down -pi/2, down-left -3pi/4, left pi.
+_FEATURES = np.array([
+    [0, 0, 0, 0, 1, 0, 0, 0, 0],
+    [1, 1, 1, 1, 1, 1, 1, 1, 1],
+    [-_D, 0, _D, -1, 0, 1, -_D, 0, _D],
+    [_D, 1, _D, 0, 0, 0, -_D, -1, -_D],
+])
+
+
+def block_features(x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """``(c, S, h, v)`` of every 3x3 LMC block: the ingredients of Eq. (5) and (12).
+
+    ``h = sum_k x_k cos(theta_k)`` and ``v = sum_k x_k sin(theta_k)`` over the 8
+    neighbours k of the block's centre (Fig. 3).
+
+    Parameters
+    ----------
+    x
+        LMC potentials, shape ``(..., 6m, 6n)``.
+    out
+        Optional ``(..., 4, 2m * 2n)`` float64 array to write into.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(..., 4, 2m * 2n)``: rows :data:`CENTRE`, :data:`SUM`, :data:`H`,
+        :data:`V`; cells row-major over the ``2m x 2n`` medulla grid.
+    """
     *lead, R, S = x.shape
-    return x.reshape(*lead, R // 3, 3, S // 3, 3)
+    # (..., p, u, q, v) -> (..., u, v, p, q): the 9 block positions as rows.
+    blocks = x.reshape(*lead, R // 3, 3, S // 3, 3)
+    nd = len(lead)
+    rows = np.ascontiguousarray(blocks.transpose(*range(nd), nd + 1, nd + 3, nd, nd + 2))
+    return np.matmul(_FEATURES, rows.reshape(*lead, 9, -1), out=out)
+
+
+def correlate_features(F: np.ndarray, F_prev: np.ndarray, signs: np.ndarray,
+                       out: np.ndarray | None = None) -> np.ndarray:
+    """Eq. (5) and (12) from block features of this and the last frame.
+
+    ``c(t) G(t-1) - G(t) c(t-1)`` for ``G = S, h, v``: the correlator sum of Eq. (5)
+    ``m = sum_k [c(t) f(x_k) - x_k(t) f(c)]`` (the centre's own terms cancel) and
+    the projections ``m2h``, ``m2v`` of Eq. (12), each multiplied by its sign in
+    ``signs`` (shape ``(3, 1)``; -1 reverses the printed correlator or direction).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(..., 3, cells)``: ``m``, ``m2h``, ``m2v``.
+    """
+    c, c_prev = F[..., CENTRE:CENTRE + 1, :], F_prev[..., CENTRE:CENTRE + 1, :]
+    out = np.multiply(c, F_prev[..., SUM:, :], out=out)
+    out -= F[..., SUM:, :] * c_prev
+    out *= signs
+    return out
+
+
+def _grid(values: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+    *lead, R, S = shape
+    return values.reshape(*lead, R // 3, S // 3)
 
 
 def correlation(x: np.ndarray, x_prev: np.ndarray, sign: int) -> np.ndarray:
@@ -25,31 +92,22 @@ def correlation(x: np.ndarray, x_prev: np.ndarray, sign: int) -> np.ndarray:
     numpy.ndarray
         Shape ``(..., 2m, 2n)``.
     """
-    b, b_prev = _blocks(x), _blocks(x_prev)
-    c, c_prev = b[..., :, 1, :, 1], b_prev[..., :, 1, :, 1]
-    S, S_prev = b.sum(axis=(-3, -1)), b_prev.sum(axis=(-3, -1))
-    m = c * S_prev - S * c_prev
-    return m if sign == 1 else -m
+    m = correlate_features(block_features(x), block_features(x_prev),
+                           np.array([[sign], [1.0], [1.0]]))
+    return _grid(m[..., 0, :], x.shape)
 
 
-def medulla_output(m: np.ndarray, sigmoid: str) -> np.ndarray:
+def medulla_output(m: np.ndarray, sigmoid: str, out: np.ndarray | None = None) -> np.ndarray:
     """Eq. (6): ``M_pq = 1 / (1 + exp(-m_pq)) - 0.5`` (or ``exp(1 - m)`` as printed)."""
-    z = -m if sigmoid == "exp(-m)" else 1.0 - m
-    return 1.0 / (1.0 + np.exp(np.clip(z, -700.0, 700.0))) - 0.5
-
-
-def _axis_filters(b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``sum_k x_k cos(theta_k)`` and ``sum_k x_k sin(theta_k)`` over each block (Fig. 3).
-
-    Neighbour angles: up-left 3pi/4, up pi/2, up-right pi/4, right 0,
-    down-right -pi/4, down -pi/2, down-left -3pi/4, left pi (rows grow downward).
-    """
-    ul, u, ur = b[..., :, 0, :, 0], b[..., :, 0, :, 1], b[..., :, 0, :, 2]
-    l, r = b[..., :, 1, :, 0], b[..., :, 1, :, 2]
-    dl, d, dr = b[..., :, 2, :, 0], b[..., :, 2, :, 1], b[..., :, 2, :, 2]
-    h = _D * (ur + dr - ul - dl) + r - l
-    v = _D * (ul + ur - dl - dr) + u - d
-    return h, v
+    z = np.negative(m, out=out) if sigmoid == "exp(-m)" else np.subtract(1.0, m, out=out)
+    # clip to [-700, 700] (np.clip's wrapper costs more than the two ufuncs)
+    np.maximum(z, -700.0, out=z)
+    np.minimum(z, 700.0, out=z)
+    np.exp(z, out=z)
+    z += 1.0
+    np.divide(1.0, z, out=z)
+    z -= 0.5
+    return z
 
 
 def direction_potentials(
@@ -62,12 +120,6 @@ def direction_potentials(
     direction ``theta_k + pi``; ``sign = -1`` flips it so that the vector points the
     way the object moves, with v positive upward.
     """
-    b, b_prev = _blocks(x), _blocks(x_prev)
-    c, c_prev = b[..., :, 1, :, 1], b_prev[..., :, 1, :, 1]
-    h, v = _axis_filters(b)
-    h_prev, v_prev = _axis_filters(b_prev)
-    m2h = c * h_prev - h * c_prev
-    m2v = c * v_prev - v * c_prev
-    if sign == -1:
-        return -m2h, -m2v
-    return m2h, m2v
+    m = correlate_features(block_features(x), block_features(x_prev),
+                           np.array([[1.0], [sign], [sign]]))
+    return _grid(m[..., 1, :], x.shape), _grid(m[..., 2, :], x.shape)

@@ -1,40 +1,77 @@
-"""The AFVNN stepper: retina -> lamina -> medulla -> lobula, one frame at a time."""
+"""The AFVNN stepper: retina -> lamina -> medulla -> lobula, one frame at a time.
+
+Speed (docs/performance.md): every per-cell array is allocated once per stream
+shape and updated in place; the 3x3 stages are OpenCV filters over the whole
+``(B, H, W)`` stack; the medulla keeps last frame's block features
+(:func:`~afvnn_cli.core.medulla.block_features`) rather than last frame's LMCs.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
-from afvnn_cli.core.lamina import cartridges, excitatory_flow
+from afvnn_cli.core.lamina import NeighbourMean, cartridges
 from afvnn_cli.core.lobula import lobula_input
-from afvnn_cli.core.medulla import correlation, direction_potentials, medulla_output
+from afvnn_cli.core.medulla import block_features, correlate_features, medulla_output
 from afvnn_cli.core.retina import luminance, photoreceptors
 from afvnn_cli.core.shunting import shunting_step
 from afvnn_cli.params import Params
 
 
-@dataclass(frozen=True)
-class NetworkOutput:
+class NetworkOutput(NamedTuple):
     """What one AFVNN step produces, per stream (leading batch axis ``B``).
+
+    ``m2`` is a view of the stepper's own buffer, overwritten by the next step;
+    the other arrays are new every step.
 
     Attributes
     ----------
     membrane_potential
         ``Y_lob`` of Eq. (7), shape ``(B,)``.
     lobula_drive
-        The input of Eq. (7), the change of ``sum M``, shape ``(B,)``.
+        The input of Eq. (7), the change of ``sum M`` (or ``sum M`` itself with
+        ``lobula_input: level``), shape ``(B,)``.
     medulla_sum
         ``sum_pq M_pq`` of Eq. (6), shape ``(B,)``.
-    m2h, m2v
-        Direction potentials of Eq. (12), shape ``(B, 2m, 2n)``.
+    m2
+        Direction potentials ``(m2h, m2v)`` of Eq. (12), shape ``(B, 2, 2m, 2n)``.
     """
 
     membrane_potential: np.ndarray
     lobula_drive: np.ndarray
     medulla_sum: np.ndarray
-    m2h: np.ndarray
-    m2v: np.ndarray
+    m2: np.ndarray
+
+
+class _Buffers:
+    """The per-cell state and work arrays of ``B`` streams of ``H x W`` frames."""
+
+    def __init__(self, B: int, H: int, W: int, border: str):
+        R, S = 6 * H // 8, 6 * W // 8
+        cells = (R // 3) * (S // 3)
+        self.L = np.empty((B, H, W))
+        self.L_prev = np.empty((B, H, W))
+        self.p = np.empty((B, H, W))
+        self.X = np.empty((B, R, S))
+        self.X_prev = np.empty((B, R, S))
+        self.neighbour_mean = NeighbourMean((B, R, S), border)
+        # E is kept padded, the layout NeighbourMean filters: (padded, interior view).
+        self.E = self._padded()
+        self.E_prev = self._padded()
+        self.Y = np.empty((B, R, S))
+        self.x = np.zeros((B, R, S))
+        self.F = np.empty((B, 4, cells))
+        self.F_prev = np.zeros((B, 4, cells))
+        self.m = np.empty((B, 3, cells))
+        self.M = np.empty((B, R // 3, S // 3))
+        self.M_flat = self.M.reshape(B, cells)
+        self.m2 = self.m[:, 1:].reshape(B, 2, R // 3, S // 3)
+
+    def _padded(self) -> tuple[np.ndarray, np.ndarray]:
+        pad = self.neighbour_mean.padded()
+        return pad, pad[:, 1:-1, 1:-1]
 
 
 class AFVNN:
@@ -49,16 +86,17 @@ class AFVNN:
         self.params = params or Params()
         self.batch = batch
         self._w = np.asarray(self.params.w_uv, dtype=np.float64)
+        P = self.params
+        # Row signs of correlate_features: m (Eq. 5), then m2h and m2v (Eq. 12).
+        self._signs = np.array([[P.correlator_sign], [P.direction_sign], [P.direction_sign]],
+                               dtype=np.float64)
+        self._buf: _Buffers | None = None
         self.reset()
 
     def reset(self) -> None:
         """Forget all history: the next frame is treated as the first."""
-        self._L_prev: np.ndarray | None = None
-        self._X_prev: np.ndarray | None = None
-        self._E_prev: np.ndarray | None = None
-        self._x: np.ndarray | None = None
-        self._x_prev: np.ndarray | None = None
-        self._total_prev: np.ndarray | None = None
+        self._first = True
+        self._total_prev = np.zeros(self.batch)
         self._y_lob = np.zeros(self.batch)
 
     def step(self, frames: np.ndarray) -> NetworkOutput:
@@ -70,32 +108,49 @@ class AFVNN:
             uint8 (or float) gray frames, shape ``(B, height, width)``.
         """
         P = self.params
-        L = luminance(frames, P.luminance_scale)
-        if self._L_prev is None:
-            self._L_prev = L
-        p = photoreceptors(L, self._L_prev)  # Eq. (1)
-        self._L_prev = L
-        X = cartridges(p, self._w)  # Eq. (2)
-        if self._X_prev is None:
-            self._X_prev = X
-            self._E_prev = np.zeros_like(X)
-            self._x = np.zeros_like(X)
-        E = X - self._X_prev
-        self._X_prev = X
-        Y = excitatory_flow(E, self._E_prev, P.border)  # Eq. (3)
-        self._E_prev = E
-        x_prev = self._x
-        x = shunting_step(x_prev, Y, P.A_l, P.B_l, P.dt, P.shunting)  # Eq. (4)
-        self._x = x
-        m = correlation(x, x_prev, P.correlator_sign)  # Eq. (5)
+        b = self._buffers(frames.shape)
+        # Eq. (1): p = (L + f(L)) / 2, L = g * scale.
+        luminance(frames, P.luminance_scale, out=b.L)
+        if self._first:
+            b.L_prev[...] = b.L
+        photoreceptors(b.L, b.L_prev, out=b.p)
+        b.L, b.L_prev = b.L_prev, b.L
+        cartridges(b.p, self._w, out=b.X)  # Eq. (2)
+        if self._first:
+            b.X_prev[...] = b.X
+            b.E_prev[0].fill(0.0)
+            b.x.fill(0.0)
+        # E = X - f(X); Eq. (3): Y = E - mean of the neighbours' f(E).
+        E = b.E[1]
+        np.subtract(b.X, b.X_prev, out=E)
+        b.X, b.X_prev = b.X_prev, b.X
+        np.subtract(E, b.neighbour_mean(b.E_prev[0]), out=b.Y)
+        b.E, b.E_prev = b.E_prev, b.E
+        shunting_step(b.x, b.Y, P.A_l, P.B_l, P.dt, P.shunting, out=b.x)  # Eq. (4)
+        block_features(b.x, out=b.F)
+        if self._first:
+            b.F_prev[...] = b.F
+        correlate_features(b.F, b.F_prev, self._signs, out=b.m)  # Eq. (5), (12)
+        b.F, b.F_prev = b.F_prev, b.F
+        m = b.m[:, 0]
         if P.medulla_response == "rectified":
-            m = np.abs(m)
-        M = medulla_output(m, P.medulla_sigmoid)  # Eq. (6)
-        if self._total_prev is None:
+            m = np.abs(m, out=b.M_flat)
+        medulla_output(m, P.medulla_sigmoid, out=b.M_flat)  # Eq. (6)
+        M = b.M
+        if self._first:
             self._total_prev = M.sum(axis=(-2, -1))
         drive, self._total_prev = lobula_input(M, self._total_prev)
         if P.lobula_input == "level":
             drive = self._total_prev
         self._y_lob = shunting_step(self._y_lob, drive, P.A_P, P.B_P, P.dt, P.shunting)  # Eq. (7)
-        m2h, m2v = direction_potentials(x, x_prev, P.direction_sign)  # Eq. (11), (12)
-        return NetworkOutput(self._y_lob, drive, self._total_prev, m2h, m2v)
+        self._first = False
+        return NetworkOutput(self._y_lob, drive, self._total_prev, b.m2)
+
+    def _buffers(self, shape: tuple[int, ...]) -> _Buffers:
+        if len(shape) != 3 or shape[0] != self.batch:
+            raise ValueError(f"expected frames of shape ({self.batch}, H, W), got {shape}")
+        b = self._buf
+        if b is None or b.L.shape != shape:
+            b = self._buf = _Buffers(*shape, self.params.border)
+            self._first = True
+        return b

@@ -5,14 +5,20 @@ from __future__ import annotations
 import numpy as np
 
 
-def luminance(frames: np.ndarray, scale: str) -> np.ndarray:
-    """Gray levels as luminance: ``g / 255`` for ``scale="unit"``, ``g`` for ``"8bit"``."""
-    L = frames.astype(np.float64)
+def luminance(frames: np.ndarray, scale: str, out: np.ndarray | None = None) -> np.ndarray:
+    """Gray levels as float64 luminance: ``g / 255`` for ``scale="unit"``, ``g`` for ``"8bit"``."""
+    if out is None:
+        out = np.empty(frames.shape)
+    # A cast copy, then an in-place product: faster than one mixed-type ufunc.
+    np.copyto(out, frames, casting="unsafe")
     if scale == "unit":
-        L *= 1.0 / 255.0
-    return L
+        out *= 1.0 / 255.0
+    return out
 
 
-def photoreceptors(L: np.ndarray, L_prev: np.ndarray) -> np.ndarray:
+def photoreceptors(L: np.ndarray, L_prev: np.ndarray, out: np.ndarray | None = None
+                   ) -> np.ndarray:
     """Eq. (1): ``p_ij(t) = (L_ij(t) + f(L_ij)) / 2``, the mean of this and the last frame."""
-    return 0.5 * (L + L_prev)
+    out = np.add(L, L_prev, out=out)
+    out *= 0.5
+    return out

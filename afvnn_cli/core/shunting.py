@@ -4,9 +4,20 @@ from __future__ import annotations
 
 import numpy as np
 
+# exp(-700) ~ 1e-304 is still a normal double; beyond it the decay is treated as that.
+_MAX_RATE_DT = 700.0
+# Below this rate the gain (1 - e^{-r dt}) / r is continued by its limit dt.
+_SMALL_RATE = 1e-9
+
 
 def shunting_step(
-    x: np.ndarray, u: np.ndarray, A: float, B: float, dt: float, form: str
+    x: np.ndarray,
+    u: np.ndarray,
+    A: float,
+    B: float,
+    dt: float,
+    form: str,
+    out: np.ndarray | None = None,
 ) -> np.ndarray:
     """Advance a shunting neuron by one frame, holding its input constant over ``dt``.
 
@@ -31,19 +42,50 @@ def shunting_step(
         Time step in frames.
     form
         ``"bounded"`` or ``"literal"``.
+    out
+        Where to write the new state; may be ``x`` itself (updated in place).
 
     Returns
     -------
     numpy.ndarray
-        The new state.
+        The new state, ``x * e^{-r dt} + B u (1 - e^{-r dt}) / r``.
     """
+    if form == "bounded" and A >= _SMALL_RATE:
+        return _bounded_step(x, u, A, B, dt, out)
     rate = A + (np.abs(u) if form == "bounded" else u)
-    decay = np.exp(-np.clip(rate * dt, -50.0, 700.0))
-    # (1 - e^{-r dt}) / r, continued by dt where r is ~0 (only in the literal form).
-    small = np.abs(rate) < 1e-9
-    growth = -np.expm1(-np.clip(rate * dt, -50.0, 700.0))
+    decay = np.exp(-np.clip(rate * dt, -50.0, _MAX_RATE_DT))
+    # (1 - e^{-r dt}) / r, continued by dt where r is ~0.
+    small = np.abs(rate) < _SMALL_RATE
+    growth = -np.expm1(-np.clip(rate * dt, -50.0, _MAX_RATE_DT))
     gain = np.where(small, dt, growth / np.where(small, 1.0, rate))
     new = x * decay + B * u * gain
     if form == "literal":
         np.clip(new, -B, B, out=new)
-    return new
+    if out is None:
+        return new
+    out[...] = new
+    return out
+
+
+def _bounded_step(
+    x: np.ndarray, u: np.ndarray, A: float, B: float, dt: float, out: np.ndarray | None
+) -> np.ndarray:
+    """The bounded form in few passes, with the same roundings as the general formula.
+
+    With ``A >= 1e-9`` the rate ``r = A + |u|`` is never small, so no small-rate
+    branch and no lower clip are needed. Working with ``t = -A - |u| = -r``
+    (negation is exact, so ``-min(r dt, 700) = max(t dt, -700)`` and
+    ``g / r = -(g / t)`` with ``g = expm1(-r dt)``), the new state
+    ``x decay + B u (-g / r)`` is ``x decay + (B u)(g / t)``, bit for bit.
+    """
+    t = np.abs(u)
+    np.subtract(-A, t, out=t)  # t = -r
+    rd = np.multiply(t, dt) if dt != 1.0 else np.empty_like(t)
+    np.maximum(t if dt == 1.0 else rd, -_MAX_RATE_DT, out=rd)  # -min(r dt, 700)
+    g = np.expm1(rd)
+    decay = np.exp(rd, out=rd)
+    np.divide(g, t, out=g)
+    bu = np.multiply(u, B, out=t)
+    np.multiply(bu, g, out=g)
+    out = np.multiply(x, decay, out=out)
+    return np.add(out, g, out=out)

@@ -3,6 +3,13 @@
 Everything here works on the results document (a JSON-ready dict, see
 :func:`results_document`), so ``afvnn report`` renders saved results exactly as
 ``afvnn batch`` did, without re-running anything.
+
+A document of several models run over one decode (``models: [afvnn, lgmd]``)
+keeps each video's shared facts (frames, truth, status) once and its per-model
+ones (:data:`PER_MODEL_KEYS`) under ``video["models"][name]``; the totals of
+each model are under ``totals["models"][name]``. :func:`model_view` turns it
+into the single-model document of one model, which every renderer reads; the
+tables then put the models' columns side by side, as the paper's Tables 2 and 3.
 """
 
 from __future__ import annotations
@@ -20,7 +27,12 @@ from afvnn_cli.errors import OutputError
 from afvnn_cli.evaluation.metrics import Totals, VideoScore
 
 FORMAT = "afvnn-batch-results"
-SCHEMA_VERSION = 1
+#: 2 added ``models`` (and multi-model documents), ``complete`` and each video's
+#: ``source``; version 1 documents (one model) are still read.
+SCHEMA_VERSION = 2
+READABLE_VERSIONS = (1, 2)
+#: A video's fields that belong to one model; the others are shared by all models.
+PER_MODEL_KEYS = ("detected", "outputs", "metrics")
 #: GitHub refuses a step summary of 1 MiB or more; stay a little below.
 STEP_SUMMARY_LIMIT = 1024 * 1024 - 1024
 
@@ -64,24 +76,56 @@ def totals_to_dict(t: Totals) -> dict[str, Any]:
     }
 
 
-def results_document(videos: Sequence[Mapping[str, Any]], totals: Totals,
+def results_document(videos: Sequence[Mapping[str, Any]], totals: Totals | Mapping[str, Totals],
                      **meta: Any) -> Doc:
     """Assemble the document: ``meta`` (version, command, params, ...), videos, totals.
 
-    ``videos`` are the per-video records built by :func:`afvnn_cli.batch.video_record`.
+    ``videos`` are the per-video records built by :func:`afvnn_cli.batch.video_record`
+    (one model, ``totals`` a :class:`Totals`) or merged by :func:`merge_models`
+    (several, ``totals`` maps each model name to its :class:`Totals`).
     """
     statuses = [v["status"] for v in videos]
+    counts = {"errors": sum(s in ("error", "missing") for s in statuses),
+              "unlabelled": statuses.count("unlabelled")}
+    if isinstance(totals, Totals):
+        summed = {**totals_to_dict(totals), **counts}
+    else:
+        summed = {**counts, "models": {m: totals_to_dict(t) for m, t in totals.items()}}
     return {
         "format": FORMAT,
         "schema_version": SCHEMA_VERSION,
         **meta,
         "videos": [dict(v) for v in videos],
-        "totals": {
-            **totals_to_dict(totals),
-            "errors": sum(s in ("error", "missing") for s in statuses),
-            "unlabelled": statuses.count("unlabelled"),
-        },
+        "totals": summed,
     }
+
+
+def merge_models(records: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
+    """One video's records of several models (name -> single-model record) as one record.
+
+    The shared fields come from the first model's record (they agree: one decode).
+    """
+    first = next(iter(records.values()))
+    merged = {k: v for k, v in first.items() if k not in PER_MODEL_KEYS}
+    merged["models"] = {m: {k: r[k] for k in PER_MODEL_KEYS} for m, r in records.items()}
+    return merged
+
+
+def model_names(doc: Mapping[str, Any]) -> list[str]:
+    """The models of a document, in column order (a version 1 document has one)."""
+    return list(doc.get("models") or [doc.get("model", "afvnn")])
+
+
+def model_view(doc: Doc, model: str) -> Doc:
+    """The single-model document of ``model``; a single-model ``doc`` is returned as is."""
+    names = model_names(doc)
+    if len(names) == 1:
+        return doc
+    videos = [{**{k: v for k, v in video.items() if k != "models"}, **video["models"][model]}
+              for video in doc["videos"]]
+    counts = {k: v for k, v in doc["totals"].items() if k != "models"}
+    return {**doc, "model": model, "models": [model], "videos": videos,
+            "totals": {**doc["totals"]["models"][model], **counts}}
 
 
 # --- JSON ----------------------------------------------------------------------------------
@@ -111,9 +155,10 @@ def read_json(path: str | os.PathLike[str]) -> Doc:
     if (not isinstance(doc, dict) or doc.get("format") != FORMAT
             or not isinstance(doc.get("videos"), list) or not isinstance(doc.get("totals"), dict)):
         raise OutputError(f"{path}: not an afvnn batch results file (write one with --json)")
-    if doc.get("schema_version") != SCHEMA_VERSION:
+    if doc.get("schema_version") not in READABLE_VERSIONS:
         raise OutputError(f"{path}: results schema version {doc.get('schema_version')!r}, "
-                          f"this afvnn reads version {SCHEMA_VERSION}")
+                          f"this afvnn reads versions "
+                          f"{', '.join(map(str, READABLE_VERSIONS))}")
     return doc
 
 
@@ -160,8 +205,7 @@ def false_alarm_count(video: Mapping[str, Any]) -> str:
     return "-" if not metrics else str(len(metrics["false_alarms"]))
 
 
-def table_rows(doc: Doc) -> list[list[str]]:
-    """The Table-2-style rows shared by the Markdown report and the terminal table."""
+def _single_rows(doc: Doc) -> list[list[str]]:
     rows = []
     for v in doc["videos"]:
         truth = "unlabelled" if v["truth"] is None else format_regions(v["truth"])
@@ -172,11 +216,47 @@ def table_rows(doc: Doc) -> list[list[str]]:
     return rows
 
 
+def table_rows(doc: Doc) -> list[list[str]]:
+    """The Table-2-style rows shared by the Markdown report and the terminal table.
+
+    With several models each model's columns (regions, success, latency, false
+    alarms) follow the shared ones, model after model, as in :func:`headers`.
+    """
+    per_model = [_single_rows(model_view(doc, m)) for m in model_names(doc)]
+    return [row[0][:3] + [c for r in row for c in r[3:]] for row in zip(*per_model, strict=True)]
+
+
 HEADERS = ("video", "frames", "true regions", "detected regions", "success", "latency",
            "false alarms")
+#: Columns right-aligned in the tables (counts and percentages).
+RIGHT_ALIGNED = ("frames", "success", "false alarms")
+
+
+def headers(doc: Doc) -> list[str]:
+    """Column titles of :func:`table_rows`: ``AFVNN regions, AFVNN success, ...`` per model."""
+    names = model_names(doc)
+    if len(names) == 1:
+        return list(HEADERS)
+    per_model = ("regions", "success", "latency", "false alarms")
+    return [*HEADERS[:3], *(f"{m.upper()} {h}" for m in names for h in per_model)]
+
+
+def right_aligned(header: str) -> bool:
+    return header.endswith(RIGHT_ALIGNED)
 
 
 def totals_lines(doc: Doc) -> list[str]:
+    """The totals as list items; with several models a block per model, headed by its name."""
+    names = model_names(doc)
+    if len(names) == 1:
+        return _totals_lines(doc)
+    lines = []
+    for m in names:
+        lines += [f"{m.upper()}:", *_totals_lines(model_view(doc, m))]
+    return lines
+
+
+def _totals_lines(doc: Doc) -> list[str]:
     t = doc["totals"]
     latency = t["median_latency_frames"]
     return [
@@ -204,21 +284,23 @@ def render_markdown(doc: Doc, max_bytes: int | None = None) -> str:
     With ``max_bytes`` video rows are dropped from the end (and a note says how
     many) until the UTF-8 text fits; the header and totals are always kept.
     """
+    cols = headers(doc)
     head = [
         f"## afvnn batch: {_cell(str(doc.get('folder', '')))}",
         "",
         f"afvnn {doc.get('version', '?')}, model {doc.get('model', '?')}, "
         f"tolerance {doc.get('tolerance', 0)} frames",
         "",
-        "| " + " | ".join(HEADERS) + " |",
-        "|---|---:|---|---|---:|---|---:|",
+        "| " + " | ".join(cols) + " |",
+        "|" + "|".join("---:" if right_aligned(h) else "---" for h in cols) + "|",
     ]
     rows = ["| " + " | ".join(_cell(c) for c in row) + " |" for row in table_rows(doc)]
     tail = ["", "**Totals**", "", *totals_lines(doc), ""]
 
     def text(kept: int) -> str:
         omitted = len(rows) - kept
-        note = [f"| ... {omitted} more rows in the JSON results |" + " |" * 6] if omitted else []
+        note = ([f"| ... {omitted} more rows in the JSON results |" + " |" * (len(cols) - 1)]
+                if omitted else [])
         return "\n".join(head + rows[:kept] + note + tail)
 
     kept = len(rows)
@@ -292,8 +374,24 @@ def _cases(video: Mapping[str, Any]) -> list[tuple[str, str, str | None]]:
     return cases
 
 
+def _model_cases(doc: Doc, video_index: int) -> list[tuple[str, str, str, str | None]]:
+    """(classname, name, kind, message) of one video's cases, for every model of ``doc``.
+
+    With several models each case is named after its model (``lgmd: clip.mp4 region 1``,
+    class ``afvnn.lgmd.clip.mp4``), so a CI report lists the models apart.
+    """
+    names = model_names(doc)
+    out = []
+    for m in names:
+        video = model_view(doc, m)["videos"][video_index]
+        prefix, cls = (f"{m}: ", f"afvnn.{m}.") if len(names) > 1 else ("", "afvnn.")
+        out += [(cls + video["name"], prefix + n, kind, message)
+                for n, kind, message in _cases(video)]
+    return out
+
+
 def render_junit(doc: Doc) -> str:
-    """JUnit XML: one test case per true region and per negative video.
+    """JUnit XML: one test case per true region and per negative video (per model).
 
     Missing or undecodable videos are ``<error>``, missed or partly found regions
     and alarms on negatives ``<failure>``, unlabelled videos ``<skipped>``.
@@ -301,13 +399,13 @@ def render_junit(doc: Doc) -> str:
     counts = {"tests": 0, "failure": 0, "error": 0, "skipped": 0}
     total_time = 0.0
     suite = ET.Element("testsuite", name="afvnn batch")
-    for video in doc["videos"]:
-        cases = _cases(video)
+    for i, video in enumerate(doc["videos"]):
+        cases = _model_cases(doc, i)
         share = float(video.get("seconds") or 0.0) / len(cases)
-        for name, kind, message in cases:
+        for classname, name, kind, message in cases:
             counts["tests"] += 1
             total_time += share
-            case = ET.SubElement(suite, "testcase", classname=_x(f"afvnn.{video['name']}"),
+            case = ET.SubElement(suite, "testcase", classname=_x(classname),
                                  name=_x(name), time=f"{share:.3f}")
             if kind != "pass":
                 counts[kind] += 1
@@ -335,9 +433,25 @@ def write_junit(doc: Doc, path: str | os.PathLike[str]) -> None:
 def regressions(doc: Doc, baseline: Doc) -> list[str]:
     """What got worse since ``baseline``: one line per lower success or new false alarm.
 
-    A video of the baseline that is now missing or failed counts as a drop to
-    0 %; videos new since the baseline cannot regress.
+    Compared model by model (lines are prefixed ``MODEL: `` when either document
+    has several); a model of the baseline absent from ``doc`` is one line. A video
+    of the baseline that is now missing or failed counts as a drop to 0 %; videos
+    new since the baseline cannot regress.
     """
+    now_models, old_models = model_names(doc), model_names(baseline)
+    prefixed = len(now_models) > 1 or len(old_models) > 1
+    out = []
+    for m in old_models:
+        prefix = f"{m}: " if prefixed else ""
+        if m not in now_models:
+            out.append(f"{m}: model not in these results (baseline has {', '.join(old_models)})")
+            continue
+        out += [prefix + line
+                for line in _regressions(model_view(doc, m), model_view(baseline, m))]
+    return out
+
+
+def _regressions(doc: Doc, baseline: Doc) -> list[str]:
     now = {v["name"]: v for v in doc["videos"]}
     out = []
     for old in baseline.get("videos", []):

@@ -51,7 +51,7 @@ class AFVNNModel:
         out = self.network.step(frames)
         y = out.membrane_potential
         sigma, spike, y_hat, y_bar = self.threshold.step(y)  # Eq. (8)-(10)
-        x_h, x_v, block = self.direction.step(out.m2h, out.m2v)  # Eq. (13), (14)
+        x_h, x_v, block = self.direction.step(out.m2)  # Eq. (13), (14)
         i_d = direction_indicator(x_h, x_v)  # Eq. (15)
         i_p = self.window.step(spike)  # Eq. (16)
         drive = out.lobula_drive

@@ -35,8 +35,8 @@ class LgmdParams(ParamTable):
         INHIBITION_KERNEL, "I layer: 3x3 weights on the delayed P layer", source="Yue & Rind 2006")
     W_I: float = _p(0.6, "S layer: S = E - W_I * I (0.3-0.8 in public code)", source=_PUBLIC,
                     lo=0, hi=2)
-    C_w: float = _p(4.0, "G layer: omega = delta_c + max|Ce| / C_w", source=_PUBLIC, lo=0,
-                    lo_open=True)
+    # A divisor: below ~1e-300 max|Ce| / C_w overflows; 1e-6 leaves room and loses nothing.
+    C_w: float = _p(4.0, "G layer: omega = delta_c + max|Ce| / C_w", source=_PUBLIC, lo=1e-6)
     delta_c: float = _p(0.01, "G layer: the small constant of omega (keeps omega > 0)",
                         source=_PUBLIC, lo=0, lo_open=True)
     C_de: float = _p(0.5, "G layer: decay coefficient in the test G * C_de >= T_de",

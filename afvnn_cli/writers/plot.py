@@ -7,6 +7,11 @@ indicators of Eq. (15), (16) as bars along its top. Frames on the x axis, with a
 second axis in seconds when the fps is known.
 
 The sink keeps only the per-frame scalars it plots, never the frames.
+
+:class:`MultiPlotWriter` draws several models run over one decode into one PNG:
+a signal panel per model (AFVNN's Y_lob and its adaptive threshold, LGMD's κ
+and T_s), each with that model's alarm regions, above the direction panel of
+the model that has one.
 """
 
 from __future__ import annotations
@@ -31,6 +36,12 @@ TitleNote = Callable[[list[Region], int, "float | None"], "str | None"]
 
 ALARM_COLOR = "#d62728"
 TRUTH_COLOR = "#2ca02c"
+#: Alarm shading per model in a multi-model plot (AFVNN keeps the single-model colour).
+MODEL_ALARM_COLORS = {"afvnn": ALARM_COLOR, "lgmd": "#1f3fbf"}
+#: Legend names of the potential and threshold curves per model.
+SIGNAL_NAMES = {"afvnn": ("membrane potential Y_lob", "threshold"),
+                "lgmd": ("LGMD potential κ", "spike threshold T_s")}
+_DEFAULT_NAMES = ("membrane potential", "threshold")
 SHADE_ALPHA = 0.25
 INDICATOR_COLORS = {"direction_ok": "#9467bd", "spike_ok": "#ff7f0e"}
 _KEPT = ("frame", "membrane_potential", "threshold", "spike", "direction_h", "direction_v",
@@ -45,6 +56,15 @@ def _finite(values: Sequence[float]) -> np.ndarray:
 def _shade(ax: Axes, regions: Sequence[Region], color: str) -> None:
     for a, b in regions:
         ax.axvspan(a - 0.5, b + 0.5, color=color, alpha=SHADE_ALPHA, lw=0)
+
+
+def _save_png(fig: Figure, path: os.PathLike[str]) -> None:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    FigureCanvasAgg(fig)
+    with atomic_write(path, "wb") as f:
+        # No bbox_inches="tight": it would change the pixel size.
+        fig.savefig(f, format="png", dpi=100)
 
 
 def _flag_regions(frames: np.ndarray, flags: Sequence[Any]) -> list[Region]:
@@ -88,13 +108,7 @@ class PlotWriter:
             values.append(record[k])
 
     def close(self, partial: bool = False) -> None:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-
-        fig = self.figure(partial)
-        FigureCanvasAgg(fig)
-        with atomic_write(self.path, "wb") as f:
-            # No bbox_inches="tight": it would change the pixel size.
-            fig.savefig(f, format="png", dpi=100)
+        _save_png(self.figure(partial), self.path)
 
     def abort(self) -> None:
         self._data = {}
@@ -109,9 +123,8 @@ class PlotWriter:
         # matplotlib is imported only when a plot is drawn: it costs every CLI start ~0.4 s.
         from matplotlib.figure import Figure
 
-        d = self._data
-        frames = np.asarray(d.get("frame", []), dtype=float)
-        detected = _flag_regions(frames, d["alarm"]) if "alarm" in d else []
+        frames = np.asarray(self._data.get("frame", []), dtype=float)
+        detected = self.detected()
         fig = Figure(figsize=(self.size[0] / 100, self.size[1] / 100), dpi=100)
         top, bottom = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 2]})
         for ax in (top, bottom):
@@ -130,20 +143,21 @@ class PlotWriter:
         if key in self._data:
             ax.plot(frames, _finite(self._data[key]), **style)
 
-    def _signals_panel(self, ax: Axes, frames: np.ndarray) -> None:
+    def _signals_panel(self, ax: Axes, frames: np.ndarray,
+                       alarm_color: str = ALARM_COLOR) -> None:
         from matplotlib.patches import Patch
 
         d = self._data
-        self._line(ax, frames, "membrane_potential", color="black", lw=1.4,
-                   label="membrane potential")
-        self._line(ax, frames, "threshold", color="#1f77b4", lw=1.0, ls="--", label="threshold")
+        potential, threshold = SIGNAL_NAMES.get(self.info.model, _DEFAULT_NAMES)
+        self._line(ax, frames, "membrane_potential", color="black", lw=1.4, label=potential)
+        self._line(ax, frames, "threshold", color="#1f77b4", lw=1.0, ls="--", label=threshold)
         if "spike" in d:
             spikes = frames[np.asarray(d["spike"], dtype=bool)]
             # Ticks in axes coordinates along the bottom, so they never hide the curves.
             ax.vlines(spikes, 0.0, 0.06, transform=ax.get_xaxis_transform(), color="black",
                       lw=1.2, label="spike")
         handles, _ = ax.get_legend_handles_labels()
-        handles.append(Patch(color=ALARM_COLOR, alpha=SHADE_ALPHA, label="alarm region"))
+        handles.append(Patch(color=alarm_color, alpha=SHADE_ALPHA, label="alarm region"))
         if self.true_regions is not None:
             handles.append(Patch(color=TRUTH_COLOR, alpha=SHADE_ALPHA, label="true region"))
         ax.legend(handles=handles, loc="upper left", fontsize=8, ncol=len(handles))
@@ -173,6 +187,12 @@ class PlotWriter:
         ax.set_ylabel("direction")
         ax.grid(alpha=0.3)
 
+    def detected(self) -> list[Region]:
+        """The alarm regions of the frames written so far."""
+        d = self._data
+        return _flag_regions(np.asarray(d.get("frame", []), dtype=float), d["alarm"]) \
+            if "alarm" in d else []
+
     def _axes(self, top: Axes, bottom: Axes, frames: np.ndarray) -> None:
         fps = self.info.fps
         bottom.set_xlabel("frame")
@@ -183,14 +203,115 @@ class PlotWriter:
             sec.set_xlabel(f"time (s, {fps:g} fps)")
 
     def _title(self, detected: list[Region], partial: bool) -> str:
-        shown = ", ".join(f"{a}-{b}" for a, b in detected) or "none"
-        lines = [f"{self.info.source}: collision alarm regions {shown}"]
-        if self.true_regions is not None:
-            truth = ", ".join(f"{a}-{b}" for a, b in self.true_regions) or "none (negative)"
-            lines[0] += f"; true {truth}"
+        lines = [f"{self.info.source}: collision alarm regions {_regions(detected)}"
+                 + _truth_text(self.true_regions)]
         note = self._note(detected)
         if note:
             lines.append(note)
         if partial:
-            lines.append("partial run: frames processed before the stop")
+            lines.append(PARTIAL_NOTE)
         return "\n".join(lines)
+
+
+PARTIAL_NOTE = "partial run: frames processed before the stop"
+
+
+def _regions(regions: Sequence[Region]) -> str:
+    return ", ".join(f"{a}-{b}" for a, b in regions) or "none"
+
+
+def _truth_text(true_regions: list[Region] | None) -> str:
+    if true_regions is None:
+        return ""
+    return f"; true {', '.join(f'{a}-{b}' for a, b in true_regions) or 'none (negative)'}"
+
+
+class _ModelPart(PlotWriter):
+    """One model's sink of a :class:`MultiPlotWriter`: collects, and tells the owner at close."""
+
+    def __init__(self, owner: MultiPlotWriter, model: str):
+        super().__init__(owner.path, owner.true_regions)
+        self.owner, self.model = owner, model
+
+    def close(self, partial: bool = False) -> None:
+        self.owner.part_closed(self.model, partial)
+
+    def abort(self) -> None:
+        super().abort()
+        self.owner.aborted = True
+
+
+class MultiPlotWriter:
+    """One PNG of several models over one decode: give each model's run ``sink(model)``.
+
+    The PNG is drawn when the last model's sink closes, and never if any sink is
+    aborted. Panels, top to bottom: each model's potential and threshold with its
+    spikes and alarm regions (true regions shaded in every panel), then the
+    direction panel of the first model that has one.
+
+    Parameters
+    ----------
+    path
+        Target PNG; checked for writability at construction.
+    models
+        Model names, in panel order.
+    true_regions, title_note, size
+        As for :class:`PlotWriter`; ``title_note`` is asked once per model.
+    """
+
+    def __init__(self, path: str | os.PathLike[str], models: Sequence[str],
+                 true_regions: list[Region] | None = None,
+                 title_note: str | TitleNote | None = None,
+                 size: tuple[int, int] = (1200, 900)):
+        self.path = check_writable(path)
+        self.true_regions = true_regions
+        self.size = size
+        self.parts = {m: _ModelPart(self, m) for m in models}
+        for part in self.parts.values():
+            part.title_note = title_note
+        self._closed: dict[str, bool] = {}
+        self.aborted = False
+
+    def sink(self, model: str) -> PlotWriter:
+        """The sink to feed with ``model``'s records."""
+        return self.parts[model]
+
+    def part_closed(self, model: str, partial: bool) -> None:
+        self._closed[model] = partial
+        if len(self._closed) == len(self.parts) and not self.aborted:
+            _save_png(self.figure(any(self._closed.values())), self.path)
+
+    def figure(self, partial: bool = False) -> Figure:
+        """The figure of the frames written so far."""
+        from matplotlib.figure import Figure
+
+        parts = list(self.parts.values())
+        steering = next((p for p in parts if "direction_h" in p._data), None)
+        ratios = [3] * len(parts) + ([2] if steering else [])
+        fig = Figure(figsize=(self.size[0] / 100, self.size[1] / 100), dpi=100)
+        axes = fig.subplots(len(ratios), 1, sharex=True, squeeze=False,
+                            gridspec_kw={"height_ratios": ratios})[:, 0]
+        lines = []
+        for ax, part in zip(axes, parts, strict=False):
+            color = MODEL_ALARM_COLORS.get(part.model, ALARM_COLOR)
+            frames = np.asarray(part._data.get("frame", []), dtype=float)
+            if self.true_regions:
+                _shade(ax, self.true_regions, TRUTH_COLOR)
+            _shade(ax, part.detected(), color)
+            part._signals_panel(ax, frames, color)
+            ax.set_ylabel(f"{part.model.upper()}\npotential / threshold")
+            note = part._note(part.detected())
+            lines.append(f"{part.model.upper()} alarms {_regions(part.detected())}"
+                         + (f" ({note})" if note else ""))
+        if steering is not None:
+            frames = np.asarray(steering._data.get("frame", []), dtype=float)
+            _shade(axes[-1], steering.detected(),
+                   MODEL_ALARM_COLORS.get(steering.model, ALARM_COLOR))
+            steering._direction_panel(axes[-1], frames)
+        parts[0]._axes(axes[0], axes[-1], np.asarray(parts[0]._data.get("frame", []), float))
+        title = [f"{parts[0].info.source}{_truth_text(self.true_regions)}", *lines]
+        if partial:
+            title.append(PARTIAL_NOTE)
+        fig.suptitle("\n".join(title), fontsize=10)
+        fig.subplots_adjust(left=0.08, right=0.93, top=0.86, bottom=0.07, hspace=0.08)
+        return fig

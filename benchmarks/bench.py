@@ -1,0 +1,314 @@
+"""Speed of afvnn, every figure of docs/performance.md from one run on one machine.
+
+    python benchmarks/bench.py [--json PATH] [--quick]
+
+Measures, each as the median over repeats (the competing variants interleaved,
+so that load from other processes hits them alike):
+
+1. core frames/s of AFVNN and LGMD on 128x128 frames in memory (random, looming);
+2. the core against the naive reference (benchmarks/reference.py): same
+   outputs within 1e-9, and the speed-up;
+3. ``afvnn detect`` end to end (in-process ``pipeline.run`` with a CSV sink,
+   the same with decode-ahead off, and the CLI in a subprocess) on a 640x480
+   video, against bare OpenCV decode + gray + INTER_AREA resize of that file;
+4. ``afvnn batch`` over 8 videos, ``--jobs 1`` against ``--jobs 2``;
+5. peak RSS of a detect run on a short and a 10x longer video;
+6. the batched core, B = 16 streams, against one stream.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Iterable, Iterator
+from pathlib import Path
+from typing import Any
+from unittest import mock
+
+import cv2
+import numpy as np
+
+from afvnn_cli.labels import write_labels
+from afvnn_cli.models import make_model
+from afvnn_cli.models.afvnn import AFVNNModel
+from afvnn_cli.params import Params
+from afvnn_cli.pipeline import run
+from afvnn_cli.synth import render
+from afvnn_cli.writers.csv_writer import CSVWriter
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from benchmarks.reference import ReferenceModel, compare
+
+SIDE = 128
+VIDEO_SIZE = (640, 480)
+BATCH_SCENARIOS = ("looming", "ground-approach", "car-approach", "looming-bright",
+                   "receding", "translation-near", "pan", "static-noise")
+
+
+def machine() -> dict[str, Any]:
+    """Cores, CPU model, library versions and the load when the run started."""
+    model = "unknown"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {
+        "cores": os.cpu_count(),
+        "cpu": model,
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "opencv": cv2.__version__,
+        "opencv_threads": cv2.getNumThreads(),
+        "OPENBLAS_CORETYPE": os.environ.get("OPENBLAS_CORETYPE"),
+        "load_average_at_start": list(os.getloadavg()),
+    }
+
+
+def interleaved(variants: dict[str, Callable[[], Any]], repeats: int,
+                clock: Callable[[], float] = time.perf_counter) -> dict[str, float]:
+    """Median time in seconds of each variant, the variants run in turn per repeat.
+
+    ``clock`` is wall time by default; ``time.process_time`` gives this process's
+    CPU time, less disturbed by other processes on a shared machine.
+    """
+    times: dict[str, list[float]] = {name: [] for name in variants}
+    for _ in range(repeats):
+        for name, fn in variants.items():
+            start = clock()
+            fn()
+            times[name].append(clock() - start)
+    return {name: statistics.median(ts) for name, ts in times.items()}
+
+
+def _feed(name: str, stacks: list[np.ndarray], batch: int = 1) -> Callable[[], None]:
+    def go() -> None:
+        model = make_model(name, batch=batch)
+        for stack in stacks:
+            model.step(stack)
+    return go
+
+
+def random_frames(n: int, seed: int = 0) -> list[np.ndarray]:
+    rng = np.random.default_rng(seed)
+    return list(rng.integers(0, 256, (n, SIDE, SIDE), dtype=np.uint8))
+
+
+def looming(n: int) -> list[np.ndarray]:
+    frames, _ = render("looming", size=(SIDE, SIDE), frames=n, seed=0)
+    return list(frames)
+
+
+def core_fps(n: int, repeats: int) -> dict[str, float]:
+    inputs = {"random": random_frames(n), "looming": looming(n)}
+    variants = {f"{model}/{kind}": _feed(model, [f[None] for f in frames])
+                for model in ("afvnn", "lgmd") for kind, frames in inputs.items()}
+    wall = interleaved(variants, repeats)
+    cpu = interleaved(variants, repeats, time.process_time)
+    return {**{key: n / t for key, t in wall.items()},
+            **{f"{key} (CPU time)": n / t for key, t in cpu.items()}}
+
+
+def batched_core(n: int, repeats: int, batch: int = 16) -> dict[str, float]:
+    rng = np.random.default_rng(1)
+    stacks = list(rng.integers(0, 256, (n, batch, SIDE, SIDE), dtype=np.uint8))
+    singles = [s[:1] for s in stacks]
+    t = interleaved({"single": _feed("afvnn", singles),
+                     "batched": _feed("afvnn", stacks, batch)}, repeats)
+    single, per_stream = n / t["single"], n * batch / t["batched"]
+    return {"batch": batch, "single_fps": single, "batched_fps_per_stream": per_stream,
+            "per_frame_cost_ratio": per_stream / single}
+
+
+def reference_ratio(n: int, repeats: int) -> dict[str, float]:
+    frames = looming(n)
+    ref = ReferenceModel()
+    start = time.perf_counter()
+    ref_rows = [ref.step(f) for f in frames]
+    ref_s = time.perf_counter() - start
+    core = AFVNNModel()
+    core_rows = [core.step(f[None]) for f in frames]
+    worst = compare(core_rows, ref_rows, (*AFVNNModel.columns, *AFVNNModel.debug_columns))
+    core_s = interleaved({"core": _feed("afvnn", [f[None] for f in frames])}, repeats)["core"]
+    return {"frames": n, "reference_fps": n / ref_s, "core_fps": n / core_s,
+            "speedup": ref_s / core_s, "max_relative_deviation": worst}
+
+
+def write_video(path: Path, frames: Iterable[np.ndarray], size: tuple[int, int],
+                times: int = 1) -> Path:
+    frames = list(frames)
+    out = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), 25.0, size)
+    for _ in range(times):
+        for f in frames:
+            out.write(cv2.cvtColor(f, cv2.COLOR_GRAY2BGR))
+    out.release()
+    return path
+
+
+def decode_only(path: Path) -> int:
+    cap = cv2.VideoCapture(str(path))
+    n = 0
+    while True:
+        ok, image = cap.read()
+        if not ok:
+            break
+        gray = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
+        cv2.resize(gray, (SIDE, SIDE), interpolation=cv2.INTER_AREA)
+        n += 1
+    cap.release()
+    return n
+
+
+def _serial(items: Iterable[Any]) -> Iterator[Any]:
+    """Decode-ahead switched off: the frames are read on the caller's thread."""
+    yield from items
+
+
+def pipeline_ratio(video: Path, tmp: Path, repeats: int) -> dict[str, float]:
+    csv = tmp / "out.csv"
+
+    def in_process() -> None:
+        run(video, Params(), [CSVWriter(csv)])
+
+    def no_prefetch() -> None:
+        with mock.patch("afvnn_cli.pipeline.prefetch", _serial):
+            run(video, Params(), [CSVWriter(csv)])
+
+    def cli() -> None:
+        subprocess.run(["afvnn", "detect", str(video), "--csv", str(tmp / "cli.csv"), "-q"],
+                       check=True, capture_output=True)
+
+    def cli_startup() -> None:
+        subprocess.run([sys.executable, "-c", "import afvnn_cli.cli.main"], check=True)
+
+    t = interleaved({"decode_only": lambda: decode_only(video), "pipeline": in_process,
+                     "pipeline_no_prefetch": no_prefetch, "cli": cli,
+                     "cli_import_only": cli_startup}, repeats)
+    frames = decode_only(video)
+    return {"frames": frames, **{f"{k}_s": v for k, v in t.items()},
+            "decode_fps": frames / t["decode_only"], "pipeline_fps": frames / t["pipeline"],
+            "ratio_pipeline": t["pipeline"] / t["decode_only"],
+            "ratio_pipeline_no_prefetch": t["pipeline_no_prefetch"] / t["decode_only"],
+            "ratio_cli": t["cli"] / t["decode_only"]}
+
+
+def batch_scaling(tmp: Path, frames: int, repeats: int) -> dict[str, float]:
+    folder = tmp / "batch"
+    folder.mkdir()
+    labels = {}
+    for name in BATCH_SCENARIOS:
+        images, regions = render(name, size=VIDEO_SIZE, frames=frames, seed=0)
+        write_video(folder / f"{name}.mp4", images, VIDEO_SIZE)
+        labels[f"{name}.mp4"] = regions
+    write_labels(folder / "labels.csv", labels)
+
+    def jobs(n: int) -> Callable[[], None]:
+        return lambda: subprocess.run(
+            ["afvnn", "batch", str(folder), "--labels", str(folder / "labels.csv"),
+             "--jobs", str(n)], check=True, capture_output=True)
+
+    t = interleaved({"jobs1": jobs(1), "jobs2": jobs(2)}, repeats)
+    return {"videos": len(BATCH_SCENARIOS), "frames_each": frames, "jobs1_s": t["jobs1"],
+            "jobs2_s": t["jobs2"], "speedup": t["jobs1"] / t["jobs2"]}
+
+
+_PEAK_RSS = """
+import sys
+from pathlib import Path
+from afvnn_cli.pipeline import run
+from afvnn_cli.writers.csv_writer import CSVWriter
+result = run(sys.argv[1], None, [CSVWriter(sys.argv[2])])
+status = Path("/proc/self/status").read_text().splitlines()
+print(result.frames, next(l.split()[1] for l in status if l.startswith("VmHWM")))
+"""
+
+
+def peak_memory(short: Path, long: Path, tmp: Path) -> dict[str, float]:
+    out = {}
+    for key, video in (("short", short), ("long", long)):
+        proc = subprocess.run([sys.executable, "-c", _PEAK_RSS, str(video), str(tmp / "m.csv")],
+                              check=True, capture_output=True, text=True)
+        frames, kib = proc.stdout.split()
+        out[f"{key}_frames"] = int(frames)
+        out[f"{key}_peak_rss_mib"] = int(kib) / 1024
+    out["growth_mib"] = out["long_peak_rss_mib"] - out["short_peak_rss_mib"]
+    return out
+
+
+def markdown(res: dict[str, Any]) -> str:
+    m, c, r, p = res["machine"], res["core_fps"], res["reference"], res["pipeline"]
+    b, mem, bc = res["batch"], res["memory"], res["batched_core"]
+    return "\n".join([
+        f"Machine: {m['cores']} cores, {m['cpu']}, Python {m['python']}, NumPy {m['numpy']}, "
+        f"OpenCV {m['opencv']}; load average at start {m['load_average_at_start'][0]:.1f}.",
+        "",
+        "| figure | value |",
+        "|---|---|",
+        *(f"| core {k} (128x128, frames/s) | {v:,.0f} |" for k, v in c.items()),
+        f"| reference / core ({r['frames']} looming frames) | reference {r['reference_fps']:.1f}"
+        f" f/s, core {r['core_fps']:,.0f} f/s: **{r['speedup']:,.0f}x**; max relative "
+        f"deviation {r['max_relative_deviation']:.1e} |",
+        f"| decode only ({p['frames']} frames 640x480) | {p['decode_only_s']:.2f} s "
+        f"({p['decode_fps']:.0f} f/s) |",
+        f"| pipeline.run + CSV | {p['pipeline_s']:.2f} s: **{p['ratio_pipeline']:.2f}x** "
+        "decode-only |",
+        f"| same, decode-ahead off | {p['pipeline_no_prefetch_s']:.2f} s: "
+        f"{p['ratio_pipeline_no_prefetch']:.2f}x |",
+        f"| `afvnn detect` subprocess | {p['cli_s']:.2f} s: {p['ratio_cli']:.2f}x (of which "
+        f"interpreter + imports {p['cli_import_only_s']:.2f} s) |",
+        f"| batch, {b['videos']} videos x {b['frames_each']} frames, --jobs 1 / --jobs 2 | "
+        f"{b['jobs1_s']:.1f} s / {b['jobs2_s']:.1f} s: **{b['speedup']:.2f}x** |",
+        f"| peak RSS, {mem['short_frames']} / {mem['long_frames']} frames | "
+        f"{mem['short_peak_rss_mib']:.0f} / {mem['long_peak_rss_mib']:.0f} MiB "
+        f"(+{mem['growth_mib']:.1f}) |",
+        f"| batched core, B = {bc['batch']}, per stream / single | "
+        f"{bc['batched_fps_per_stream']:,.0f} / {bc['single_fps']:,.0f} f/s: "
+        f"**{bc['per_frame_cost_ratio']:.2f}x** |",
+    ])
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--json", type=Path, help="also write the figures here")
+    ap.add_argument("--quick", action="store_true", help="fewer frames and repeats")
+    args = ap.parse_args(argv)
+    q = args.quick
+    repeats = 3 if q else 7
+    video_frames = 100 if q else 300
+    res: dict[str, Any] = {"machine": machine(), "quick": q}
+    print("core ...", file=sys.stderr)
+    res["core_fps"] = core_fps(200 if q else 600, repeats)
+    res["batched_core"] = batched_core(50 if q else 150, repeats)
+    print("reference ...", file=sys.stderr)
+    res["reference"] = reference_ratio(5 if q else 12, repeats)
+    with tempfile.TemporaryDirectory(prefix="afvnn-bench-") as name:
+        tmp = Path(name)
+        images, _ = render("ground-approach", size=VIDEO_SIZE, frames=video_frames, seed=0)
+        images = list(images)
+        short = write_video(tmp / "short.mp4", images, VIDEO_SIZE)
+        long = write_video(tmp / "long.mp4", images, VIDEO_SIZE, times=10)
+        del images
+        print("pipeline ...", file=sys.stderr)
+        res["pipeline"] = pipeline_ratio(short, tmp, 3 if q else 5)
+        print("memory ...", file=sys.stderr)
+        res["memory"] = peak_memory(short, long, tmp)
+        print("batch ...", file=sys.stderr)
+        res["batch"] = batch_scaling(tmp, 40 if q else 300, 1 if q else 3)
+    res["machine"]["load_average_at_end"] = list(os.getloadavg())
+    print(markdown(res))
+    if args.json:
+        args.json.write_text(json.dumps(res, indent=2) + "\n", encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,501 @@
+"""Every bad input of docs/errors.md: its exit code and its one stderr line, never a traceback."""
+
+from __future__ import annotations
+
+import csv
+import errno
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+import pytest
+from click.testing import CliRunner, Result
+from conftest import ground_approach_frames, looming_frames, write_video
+
+from afvnn_cli import video_files
+from afvnn_cli.cli.main import cli
+from afvnn_cli.mcap_reader import read_mcap_metadata
+from afvnn_cli.models.afvnn import AFVNNModel
+from afvnn_cli.params import Params
+from afvnn_cli.pipeline import frames_from_arrays, run_frames
+from afvnn_cli.video import VideoSource, to_gray
+from afvnn_cli.writers.base import RunInfo
+from afvnn_cli.writers.csv_writer import CSVWriter
+
+FPS = 25.0
+# A directory no one may create files in, not even root (permission bits do not stop root).
+READ_ONLY = Path("/sys") if os.geteuid() == 0 else None
+
+
+def invoke(*args: str) -> Result:
+    return CliRunner().invoke(cli, list(args), prog_name="afvnn")
+
+
+def error_line(res: Result, code: int) -> str:
+    """The one stderr line of a failed run, checked for exit code and the absence of a traceback."""
+    assert res.exit_code == code, res.output
+    assert isinstance(res.exception, SystemExit), res.exception  # never an escaped exception
+    assert "Traceback" not in res.output
+    lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1, res.stderr
+    assert lines[0].startswith("afvnn: error: ")
+    return lines[0].removeprefix("afvnn: error: ")
+
+
+def csv_rows(path: Path) -> list[dict[str, str]]:
+    with path.open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+@pytest.fixture(scope="module")
+def clip(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A 30-frame MJPG approach at 64x64."""
+    path = tmp_path_factory.mktemp("clip") / "clip.avi"
+    return write_video(path, ground_approach_frames(n=30, size=64, contact=25), FPS)
+
+
+def read_only_dir(tmp_path: Path) -> Path:
+    if READ_ONLY is not None:
+        return READ_ONLY
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o500)
+    return ro
+
+
+# --- sources that are not videos ------------------------------------------------------------
+
+
+def test_missing_path(tmp_path: Path) -> None:
+    missing = tmp_path / "nope.mp4"
+    assert error_line(invoke("detect", str(missing)), 2) == f"video not found: {missing}"
+
+
+def test_directory_given_as_video(tmp_path: Path) -> None:
+    assert error_line(invoke("detect", str(tmp_path)), 2) == (
+        f"is a directory, not a video: {tmp_path}")
+
+
+def test_unreadable_video(clip: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    # Root reads anything, so the denial is simulated where the check asks for it.
+    monkeypatch.setattr(video_files.os, "access", lambda path, mode: False)
+    assert error_line(invoke("detect", str(clip)), 2) == (
+        f"cannot read video (permission denied): {clip}")
+
+
+@pytest.mark.parametrize("content", [b"hello, not a video\n" * 10,
+                                     np.random.default_rng(0).bytes(20000)],
+                         ids=["text", "random-bytes"])
+def test_undecodable_file(tmp_path: Path, content: bytes) -> None:
+    path = tmp_path / "fake.mp4"
+    path.write_bytes(content)
+    assert error_line(invoke("detect", str(path)), 2) == f"cannot open video: {path}"
+
+
+@pytest.mark.parametrize("name", ["still.png", "still.mp4", "still.jpg"])
+def test_still_image_is_refused(tmp_path: Path, name: str) -> None:
+    ext = ".jpg" if name.endswith(".jpg") else ".png"
+    ok, data = cv2.imencode(ext, np.full((48, 64, 3), 90, np.uint8))
+    assert ok
+    path = tmp_path / name
+    path.write_bytes(data.tobytes())  # OpenCV alone would call this a one-frame video
+    line = error_line(invoke("detect", str(path), "--csv", str(tmp_path / "x.csv")), 2)
+    kind = "JPEG" if ext == ".jpg" else "PNG"
+    assert line.startswith(f"is a {kind} image, not a video: {path}")
+    assert not (tmp_path / "x.csv").exists()
+
+
+def test_zero_frame_video(tmp_path: Path) -> None:
+    path = tmp_path / "empty.avi"
+    cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), FPS, (64, 64)).release()
+    assert path.stat().st_size > 0  # a real container, with no frame in it
+    csv_path = tmp_path / "out.csv"
+    line = error_line(invoke("detect", str(path), "--csv", str(csv_path)), 2)
+    assert line == "no frames could be decoded from empty.avi"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["empty.avi"]  # no output, no temp
+
+
+def test_truncated_avi_keeps_the_frames_before_the_damage(clip: Path, tmp_path: Path) -> None:
+    data = clip.read_bytes()
+    cut = tmp_path / "cut.avi"
+    cut.write_bytes(data[: len(data) // 2])
+    csv_path, mcap_path = tmp_path / "cut.csv", tmp_path / "cut.mcap"
+    res = invoke("detect", str(cut), "--csv", str(csv_path), "--mcap", str(mcap_path))
+    line = error_line(res, 1)
+    rows = csv_rows(csv_path)
+    assert 5 < len(rows) < 30
+    assert line == (f"cut.avi: decoding stopped at frame {len(rows)} of 30 (file truncated or "
+                    "corrupt); the frames before it were processed")
+    meta = read_mcap_metadata(mcap_path)
+    assert meta["partial"] is True and meta["frames"] == len(rows)
+    assert "partial result (video damaged)" in res.stdout
+
+
+def test_corrupted_frames_mid_avi_are_decoded_as_far_as_possible(clip: Path,
+                                                                 tmp_path: Path) -> None:
+    data = bytearray(clip.read_bytes())
+    at = len(data) // 3
+    data[at : at + 2000] = bytes(2000)
+    bad = tmp_path / "bad.avi"
+    bad.write_bytes(bytes(data))
+    csv_path = tmp_path / "bad.csv"
+    res = invoke("detect", str(bad), "--csv", str(csv_path), "-q")
+    # FFmpeg conceals the damage (a garbled or dropped frame); OpenCV cannot tell, nor can we.
+    assert res.exit_code == 0 and res.stderr == ""
+    assert 27 <= len(csv_rows(csv_path)) <= 30
+
+
+def test_mp4_without_moov_is_refused(tmp_path: Path) -> None:
+    path = write_video(tmp_path / "v.mp4", ground_approach_frames(n=20, size=64), fourcc="mp4v")
+    data = path.read_bytes()
+    assert data.rfind(b"moov") > len(data) // 2  # mp4v writes its index at the end
+    path.write_bytes(data[: len(data) // 2])
+    assert error_line(invoke("detect", str(path)), 2) == f"cannot open video: {path}"
+
+
+def test_whole_process_stderr_is_one_line(tmp_path: Path) -> None:
+    """Through a real process: OpenCV and FFmpeg add nothing of their own to stderr."""
+    path = tmp_path / "noise.mp4"
+    path.write_bytes(np.random.default_rng(1).bytes(50000))
+    proc = subprocess.run([sys.executable, "-m", "afvnn_cli", "detect", str(path)],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert proc.stderr == f"afvnn: error: cannot open video: {path}\n"
+
+
+# --- unusual but valid videos ---------------------------------------------------------------
+
+
+def _cv_images(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Make VideoSource open paths with OpenCV's image-sequence reader.
+
+    Only that reader hands out frames as stored (16-bit, 4 channels, changing sizes);
+    FFmpeg converts every frame to 8-bit BGR of the first frame's size.
+    """
+    real = cv2.VideoCapture
+    monkeypatch.setattr(cv2, "VideoCapture", lambda source: real(source, cv2.CAP_IMAGES))
+
+
+def test_frame_size_changing_midway_is_processed(tmp_path: Path,
+                                                 monkeypatch: pytest.MonkeyPatch) -> None:
+    for i in range(6):
+        shape = (40, 48) if i < 3 else (90, 120)
+        assert cv2.imwrite(str(tmp_path / f"f{i:03d}.png"), np.full(shape, 40 * i, np.uint8))
+    _cv_images(monkeypatch)
+    source = VideoSource(tmp_path / "f%03d.png", size=(32, 32))
+    frames = list(source)
+    assert [f.gray.shape for f in frames] == [(32, 32)] * 6  # every frame resized
+    assert [int(f.gray[0, 0]) for f in frames] == [40 * i for i in range(6)]
+    # Without a container fps the image reader reports -1: time is the frame index.
+    assert source.fps is None and [f.time_s for f in frames] == [float(i) for i in range(6)]
+
+
+def test_sixteen_bit_and_rgba_frames_from_files(tmp_path: Path,
+                                                monkeypatch: pytest.MonkeyPatch) -> None:
+    deep = np.zeros((64, 64, 3), np.uint16)
+    deep[..., 1] = 0x8000  # gray = 0.587 * 128
+    alpha = np.zeros((64, 64, 4), np.uint8)
+    alpha[..., 2], alpha[..., 3] = 200, 10  # gray = 0.299 * 200, whatever the alpha
+    for i in range(3):
+        assert cv2.imwrite(str(tmp_path / f"d{i:03d}.png"), deep)
+        assert cv2.imwrite(str(tmp_path / f"a{i:03d}.png"), alpha)
+    assert cv2.imread(str(tmp_path / "d000.png"), cv2.IMREAD_UNCHANGED).dtype == np.uint16
+    _cv_images(monkeypatch)
+    for pattern, gray in (("d%03d.png", round(0.587 * 128)), ("a%03d.png", round(0.299 * 200))):
+        frames = list(VideoSource(tmp_path / pattern, size=(32, 32)))
+        assert len(frames) == 3
+        assert all(f.gray.dtype == np.uint8 and np.all(f.gray == gray) for f in frames)
+
+
+@pytest.mark.parametrize(
+    ("image", "gray"),
+    [
+        (np.full((8, 8, 4), (0, 0, 200, 0), np.uint8), round(0.299 * 200)),  # BGRA
+        (np.full((8, 8), 0xFF00, np.uint16), 0xFF),  # 16-bit: the high byte
+        (np.full((8, 8, 3), (0, 0x4000, 0), np.uint16), round(0.587 * 0x40)),
+        (np.full((8, 8), 300.0), 255),  # float: clipped
+        (np.full((8, 8, 2), 77, np.uint8), 77),  # 2 channels: the first
+    ],
+    ids=["bgra", "gray16", "bgr16", "float", "two-channel"],
+)
+def test_to_gray_handles_depth_and_channels(image: np.ndarray, gray: int) -> None:
+    out = to_gray(image, (4, 4))
+    assert out.shape == (4, 4) and out.dtype == np.uint8 and out.flags.c_contiguous
+    assert np.all(out == gray)
+
+
+@pytest.mark.parametrize("size", [(1, 1), (4000, 3000)], ids=["1x1", "4000x3000"])
+def test_extreme_frame_sizes_are_resized(tmp_path: Path, size: tuple[int, int]) -> None:
+    w, h = size
+    n = 2 if w > 1000 else 12
+    frames = [np.full((h, w), 20 * i, np.uint8) for i in range(n)]
+    video = write_video(tmp_path / "v.avi", frames, FPS)
+    csv_path, mcap_path = tmp_path / "v.csv", tmp_path / "v.mcap"
+    res = invoke("detect", str(video), "--csv", str(csv_path), "--mcap", str(mcap_path), "-q")
+    assert res.exit_code == 0, res.output
+    rows = csv_rows(csv_path)
+    assert len(rows) == n and all(math.isfinite(float(r["membrane_potential"])) for r in rows)
+    meta = read_mcap_metadata(mcap_path)
+    assert (meta["width"], meta["height"]) == (w, h)  # the input size; the model saw 128x128
+
+
+@pytest.mark.parametrize("fps", [0.0, math.nan, -1.0, math.inf])
+def test_container_without_fps_gives_time_as_frame_index(clip: Path, tmp_path: Path,
+                                                        monkeypatch: pytest.MonkeyPatch,
+                                                        fps: float) -> None:
+    real = cv2.VideoCapture
+
+    class NoFps:
+        """A capture whose container claims ``fps`` (cv2.VideoCapture cannot be subclassed)."""
+
+        def __init__(self, source: Any) -> None:
+            self._cap = real(source)
+
+        def get(self, prop: int) -> float:
+            return fps if prop == cv2.CAP_PROP_FPS else self._cap.get(prop)
+
+        def __getattr__(self, name: str) -> Any:
+            return getattr(self._cap, name)
+
+    monkeypatch.setattr(cv2, "VideoCapture", NoFps)
+    csv_path = tmp_path / "v.csv"
+    res = invoke("detect", str(clip), "--csv", str(csv_path))
+    assert res.exit_code == 0, res.output
+    rows = csv_rows(csv_path)
+    assert [float(r["time_s"]) for r in rows] == [float(i) for i in range(30)]
+    assert "(video unknown fps)" in res.stdout
+
+
+# --- parameter files ------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("", "the file is empty; give at least one parameter"),
+        ("# nothing but a comment\n", "the file is empty; give at least one parameter"),
+        ("- 1\n- 2\n", "expected a mapping of parameter names to values"),
+        ("0.3\n", "expected a mapping of parameter names to values"),
+        ("tau: [\n", "not valid YAML at line 2"),
+        ("gamma: 1\n", "unknown parameter 'gamma' (see 'afvnn params show')"),
+        ("tau: big\n", "parameter 'tau': expected a number, got 'big'"),
+        ("l: 2.5\n", "parameter 'l': expected an integer, got 2.5"),
+        ("spike_at_zero: 1\n", "parameter 'spike_at_zero': expected true or false, got 1"),
+        ("tau: 0.6\n", "parameter 'tau': must be <= 0.5, got 0.6"),
+        ("A_l: 0\n", "parameter 'A_l': must be > 0, got 0.0"),
+        ("border: wrap\n", "parameter 'border': 'wrap' is not one of 'replicate', 'zero', "
+                           "'mean-existing'"),
+        ("width: 100\n", "parameter 'width': must be a multiple of 32, got 100"),
+        ("S_p: 3\n", "parameter 'N_p': must be <= S_p (3), got 5"),
+        ("lambda: 0.2\n", "parameter 'lambda': lambda*l must be < 1 (got 0.2*5 = 1)"),
+    ],
+)
+def test_bad_parameter_file(clip: Path, tmp_path: Path, text: str, message: str) -> None:
+    params = tmp_path / "p.yaml"
+    params.write_text(text)
+    csv_path = tmp_path / "x.csv"
+    line = error_line(invoke("detect", str(clip), "--params", str(params), "--csv",
+                             str(csv_path)), 2)
+    assert line == f"{params}: {message}"
+    assert not csv_path.exists()
+
+
+def test_missing_parameter_file(clip: Path, tmp_path: Path) -> None:
+    missing = tmp_path / "none.yaml"
+    line = error_line(invoke("detect", str(clip), "--params", str(missing)), 2)
+    assert line == f"parameter file not found: {missing}"
+
+
+@pytest.mark.parametrize(
+    ("assignment", "message"),
+    [("tau=0.9", "--set: parameter 'tau': must be <= 0.5, got 0.9"),
+     ("tau", "--set expects KEY=VALUE, got 'tau'"),
+     ("nope=1", "--set: unknown parameter 'nope' (see 'afvnn params show')")],
+)
+def test_bad_set(clip: Path, assignment: str, message: str) -> None:
+    assert error_line(invoke("detect", str(clip), "--set", assignment), 2) == message
+
+
+# --- labels ---------------------------------------------------------------------------------
+
+
+HEADER = "video,start_frame,end_frame\n"
+
+
+@pytest.fixture
+def folder(tmp_path: Path, clip: Path) -> Path:
+    d = tmp_path / "videos"
+    d.mkdir()
+    (d / "clip.avi").symlink_to(clip)
+    return d
+
+
+@pytest.mark.parametrize(
+    ("rows", "message"),
+    [
+        ("video,start_frame\nclip.avi,1\n", "{}: missing column(s) end_frame"),
+        ("video,end_frame\nclip.avi,1\n", "{}: missing column(s) start_frame"),
+        (f"{HEADER}clip.avi,9,3\n", "{}:2: end_frame 3 is before start_frame 9"),
+        (f"{HEADER}clip.avi,-1,3\n", "{}:2: start_frame must be >= 0, got -1"),
+        (f"{HEADER}clip.avi,1,2.5\n", "{}:2: end_frame must be a whole frame number, got '2.5'"),
+        (f"{HEADER}clip.avi,1,\n", "{}:2: give both start_frame and end_frame, or neither"),
+    ],
+)
+def test_bad_labels(folder: Path, tmp_path: Path, rows: str, message: str) -> None:
+    labels = tmp_path / "labels.csv"
+    labels.write_text(rows)
+    line = error_line(invoke("batch", str(folder), "--labels", str(labels), "--jobs", "1",
+                             "-q"), 2)
+    assert line == message.format(labels)
+
+
+def test_labelled_video_missing_from_the_folder(folder: Path, tmp_path: Path) -> None:
+    labels = tmp_path / "labels.csv"
+    labels.write_text(f"{HEADER}clip.avi,20,25\ngone.avi,1,2\n")
+    res = invoke("batch", str(folder), "--labels", str(labels), "--jobs", "1", "-q")
+    assert error_line(res, 1) == "1 video(s) missing or not decodable"
+
+
+def test_detect_labels_without_the_video_warns_and_plots(clip: Path, tmp_path: Path) -> None:
+    labels = tmp_path / "labels.csv"
+    labels.write_text(f"{HEADER}other.avi,1,2\n")
+    res = invoke("detect", str(clip), "--labels", str(labels), "--plot",
+                 str(tmp_path / "p.png"), "-q")
+    assert res.exit_code == 0
+    assert res.stderr == (f"afvnn: warning: clip.avi is not in {labels}; plotting without "
+                          "true regions\n")
+    assert (tmp_path / "p.png").read_bytes()[:4] == b"\x89PNG"
+
+
+# --- outputs --------------------------------------------------------------------------------
+
+
+def test_output_directory_that_does_not_exist(clip: Path, tmp_path: Path) -> None:
+    nowhere = tmp_path / "no" / "such"
+    line = error_line(invoke("detect", str(clip), "--csv", str(nowhere / "x.csv")), 2)
+    assert line == f"output directory does not exist: {nowhere}"
+    line = error_line(invoke("detect", str(clip), "--out", str(nowhere / "d")), 2)
+    assert line == f"--out: parent directory does not exist: {nowhere}"
+
+
+@pytest.mark.parametrize("option", ["--csv", "--mcap", "--plot"])
+def test_read_only_output_directory(clip: Path, tmp_path: Path, option: str) -> None:
+    ro = read_only_dir(tmp_path)
+    target = ro / f"afvnn-test{option.replace('--', '.')}"
+    other = tmp_path / "other.csv"
+    extra = ["--csv", str(other)] if option != "--csv" else []
+    line = error_line(invoke("detect", str(clip), option, str(target), *extra), 2)
+    assert line in (f"cannot write {target}: Permission denied",
+                    f"output directory is not writable: {ro}")
+    # Refused before the first frame: no other output of the run is written.
+    assert not target.exists() and not other.exists()
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_unwritable_out_directory(clip: Path) -> None:
+    assert error_line(invoke("detect", str(clip), "--out", "/proc/afvnn-x"), 2) == (
+        "cannot create output directory /proc/afvnn-x: No such file or directory")
+
+
+def test_full_disk_mid_run_aborts_every_output(clip: Path, tmp_path: Path,
+                                               monkeypatch: pytest.MonkeyPatch) -> None:
+    real_write = CSVWriter.write
+
+    def write(self: CSVWriter, record: dict[str, Any], frame: Any = None) -> None:
+        if record["frame"] == 10:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        real_write(self, record, frame)
+
+    monkeypatch.setattr(CSVWriter, "write", write)
+    out = tmp_path / "out"
+    line = error_line(invoke("detect", str(clip), "--out", str(out)), 2)
+    assert line == "cannot write output: No space left on device"
+    assert not out.exists()  # csv, mcap, png and their temporaries gone; the new dir too
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+# --- interruption ---------------------------------------------------------------------------
+
+
+def test_ctrl_c_mid_video_keeps_the_frames_processed(tmp_path: Path) -> None:
+    n = 1500
+    video = write_video(tmp_path / "long.avi", looming_frames(n, size=64, contact=n - 10), FPS)
+    csv_path, mcap_path = tmp_path / "long.csv", tmp_path / "long.mcap"
+    # A large retina slows every frame, so the signal surely lands mid-video.
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "afvnn_cli", "detect", str(video), "--csv", str(csv_path),
+         "--mcap", str(mcap_path), "--set", "width=256", "--set", "height=256"],
+        env={**os.environ, "CI": "1"}, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while not list(tmp_path.glob(".long.csv.*.tmp")) and time.monotonic() < deadline:
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.01)
+    time.sleep(0.5)  # some frames
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr
+    assert stderr == "afvnn: error: interrupted; outputs hold the frames processed\n"
+    rows = csv_rows(csv_path)
+    assert 0 < len(rows) < n
+    assert [int(r["frame"]) for r in rows] == list(range(len(rows)))
+    meta = read_mcap_metadata(mcap_path)
+    assert meta["partial"] is True and meta["frames"] == len(rows)
+    assert "partial result (interrupted)" in stdout
+    assert f": {len(rows)} frames" in stdout
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+class _Recorder:
+    """A sink that counts its records; the first one sends the process a real SIGINT."""
+
+    def __init__(self, interrupt_at: int | None = None):
+        self.interrupt_at, self.frames, self.closed = interrupt_at, [], None
+
+    def open(self, info: RunInfo) -> None: ...
+
+    def write(self, record: dict[str, Any], frame: Any = None) -> None:
+        if record["frame"] == self.interrupt_at:
+            os.kill(os.getpid(), signal.SIGINT)
+        self.frames.append(record["frame"])
+
+    def close(self, partial: bool = False) -> None:
+        self.closed = partial
+
+    def abort(self) -> None:
+        self.closed = "aborted"
+
+
+def test_ctrl_c_during_a_write_stops_at_a_frame_boundary() -> None:
+    """Ctrl-C landing inside one writer must not leave the writers a frame apart."""
+    model = AFVNNModel(Params(width=32, height=32))
+    images = [np.full((32, 32), 10 * i, np.uint8) for i in range(10)]
+    info = RunInfo("mem", FPS, 32, 32, 10, "afvnn", {}, ("frame", "time_s", *model.columns),
+                   model.debug_columns)
+    first, second = _Recorder(interrupt_at=4), _Recorder()
+    result = run_frames(frames_from_arrays(images, FPS), info, model, [first, second])
+    assert result.interrupted and result.partial
+    assert first.frames == second.frames == result.table["frame"].tolist()
+    assert 5 <= len(first.frames) < 10
+    assert first.closed is True and second.closed is True
+    # The handler is back: a Ctrl-C after the run is an ordinary KeyboardInterrupt.
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_camera_that_does_not_open() -> None:
+    assert error_line(invoke("detect", "7"), 2) == "cannot open camera: 7"
+
+
+def test_debug_shows_the_traceback(tmp_path: Path) -> None:
+    res = invoke("--debug", "detect", str(tmp_path / "nope.mp4"))
+    assert res.exit_code == 2
+    assert "Traceback (most recent call last)" in res.stderr
+    assert "VideoError: video not found" in res.stderr
+    assert res.stderr.splitlines()[-1] == f"afvnn: error: video not found: {tmp_path}/nope.mp4"
+

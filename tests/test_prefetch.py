@@ -1,0 +1,149 @@
+"""Decode-ahead (afvnn_cli.video.prefetch) and its use by the pipeline."""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+
+from afvnn_cli.errors import OutputError, VideoError, VideoTruncatedError
+from afvnn_cli.models.afvnn import AFVNNModel
+from afvnn_cli.pipeline import run, run_models
+from afvnn_cli.video import prefetch
+
+
+def _prefetch_threads() -> list[threading.Thread]:
+    return [t for t in threading.enumerate() if t.name == "afvnn-prefetch"]
+
+
+class Source:
+    """Counts what the reader pulled and whether it was closed."""
+
+    def __init__(self, n: int | None = None, fail_after: int | None = None,
+                 error: BaseException | None = None):
+        self.n, self.fail_after, self.error = n, fail_after, error
+        self.produced = 0
+        self.closed = False
+
+    def __iter__(self) -> Iterator[int]:
+        try:
+            i = 0
+            while self.n is None or i < self.n:
+                if self.fail_after is not None and i == self.fail_after:
+                    assert self.error is not None
+                    raise self.error
+                self.produced += 1
+                yield i
+                i += 1
+        finally:
+            self.closed = True
+
+
+def test_order_is_preserved():
+    assert list(prefetch(Source(200), depth=3)) == list(range(200))
+    assert not _prefetch_threads()
+
+
+@pytest.mark.parametrize("error", [VideoTruncatedError("cut at 5"), VideoError("bad"),
+                                   ZeroDivisionError("boom")])
+def test_error_is_raised_after_the_good_items(error):
+    got = []
+    with pytest.raises(type(error), match=str(error)):
+        for item in prefetch(Source(fail_after=5, error=error), depth=2):
+            got.append(item)
+    assert got == [0, 1, 2, 3, 4]
+    assert not _prefetch_threads()
+
+
+def test_early_close_joins_the_thread_and_closes_the_source():
+    source = Source()  # endless
+    gen = prefetch(source, depth=2)
+    assert [next(gen) for _ in range(3)] == [0, 1, 2]
+    gen.close()
+    assert not _prefetch_threads()
+    assert source.closed
+
+
+def test_break_out_of_a_loop_on_interrupt_joins_the_thread():
+    source = Source()
+    gen = prefetch(source, depth=2)
+    with pytest.raises(KeyboardInterrupt):
+        try:
+            for item in gen:
+                if item == 4:
+                    raise KeyboardInterrupt
+        finally:
+            gen.close()
+    assert not _prefetch_threads() and source.closed
+
+
+def test_queue_is_bounded():
+    source = Source(1000)
+    gen = prefetch(source, depth=3)
+    assert next(gen) == 0
+    time.sleep(0.3)  # let the reader run ahead as far as it can
+    # one item taken, three queued, at most one more held by the blocked reader
+    assert source.produced <= 1 + 3 + 1
+    gen.close()
+    assert source.closed
+
+
+def test_depth_must_be_positive():
+    with pytest.raises(ValueError, match="depth"):
+        next(prefetch([1], depth=0))
+
+
+class _InterruptAt(AFVNNModel):
+    """AFVNN that raises Ctrl-C at one frame, as a user would."""
+
+    def __init__(self, at: int):
+        super().__init__()
+        self.at, self.seen = at, 0
+
+    def step(self, frames: np.ndarray) -> dict[str, np.ndarray]:
+        if self.seen == self.at:
+            raise KeyboardInterrupt
+        self.seen += 1
+        return super().step(frames)
+
+
+def _clip(make_video, n: int = 30):
+    rng = np.random.default_rng(0)
+    return make_video([rng.integers(0, 256, (64, 96), dtype=np.uint8) for _ in range(n)])
+
+
+def test_pipeline_interrupt_keeps_frames_and_joins_reader(make_video):
+    path = _clip(make_video)
+    result = run_models(path, [_InterruptAt(7)])[0]
+    assert result.interrupted and result.frames == 7
+    assert result.table["frame"].tolist() == list(range(7))
+    assert not _prefetch_threads()
+
+
+def test_pipeline_output_error_joins_reader(make_video):
+    class Broken:
+        def open(self, info):
+            pass
+
+        def write(self, record, frame):
+            if record["frame"] == 3:
+                raise OSError(28, "No space left on device")
+
+        def close(self, partial=False):
+            pass
+
+        def abort(self):
+            pass
+
+    with pytest.raises(OutputError, match="No space left"):
+        run(_clip(make_video), sinks=[Broken()])
+    assert not _prefetch_threads()
+
+
+def test_pipeline_reads_every_frame_in_order(make_video):
+    result = run(_clip(make_video, n=25))
+    assert result.table["frame"].tolist() == list(range(25))
+    assert not result.partial and not _prefetch_threads()
