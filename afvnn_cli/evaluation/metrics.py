@@ -57,8 +57,28 @@ class RegionScore:
         return _SCORE[self.outcome]
 
 
+class _FrameRates:
+    """Frame-level precision, recall and F1 from the ``tp``, ``fp`` and ``fn`` counts."""
+
+    tp: int
+    fp: int
+    fn: int
+
+    @property
+    def precision(self) -> float | None:
+        return _ratio(self.tp, self.tp + self.fp)
+
+    @property
+    def recall(self) -> float | None:
+        return _ratio(self.tp, self.tp + self.fn)
+
+    @property
+    def f1(self) -> float | None:
+        return f1_score(self.precision, self.recall)
+
+
 @dataclass(frozen=True)
-class VideoScore:
+class VideoScore(_FrameRates):
     """Every metric of one video.
 
     ``success`` is the mean region score (None for a negative video);
@@ -92,21 +112,10 @@ class VideoScore:
             return None
         return sum(r.score for r in self.regions) / len(self.regions)
 
-    @property
-    def precision(self) -> float | None:
-        return _ratio(self.tp, self.tp + self.fp)
-
-    @property
-    def recall(self) -> float | None:
-        return _ratio(self.tp, self.tp + self.fn)
-
-    @property
-    def f1(self) -> float | None:
-        return f1_score(self.precision, self.recall)
 
 
 @dataclass(frozen=True)
-class Totals:
+class Totals(_FrameRates):
     """Counts summed over many videos, and the ratios of those sums.
 
     ``success`` is the summed region score over the number of true regions, so
@@ -131,17 +140,6 @@ class Totals:
     def success(self) -> float | None:
         return self.score_sum / self.regions if self.regions else None
 
-    @property
-    def precision(self) -> float | None:
-        return _ratio(self.tp, self.tp + self.fp)
-
-    @property
-    def recall(self) -> float | None:
-        return _ratio(self.tp, self.tp + self.fn)
-
-    @property
-    def f1(self) -> float | None:
-        return f1_score(self.precision, self.recall)
 
     @property
     def median_latency_frames(self) -> float | None:

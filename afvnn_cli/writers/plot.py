@@ -163,6 +163,12 @@ class PlotWriter:
         ax.legend(handles=handles, loc="upper left", fontsize=8, ncol=len(handles))
         ax.set_ylabel("membrane potential / threshold")
         ax.grid(alpha=0.3)
+        if "membrane_potential" in d and len(d["membrane_potential"]):
+            # Eq. (9)'s threshold |Yhat| + tau can jump far above the potential (Ybar ~ 0);
+            # scale to the potential so that it stays readable and cut the threshold off.
+            y = _finite(d["membrane_potential"])
+            lo, hi = min(np.nanmin(y), 0.0), max(np.nanmax(y), 0.5)
+            ax.set_ylim(lo - 0.1 * (hi - lo), hi + 0.6 * (hi - lo))
 
     def _direction_panel(self, ax: Axes, frames: np.ndarray) -> None:
         d = self._data
