@@ -174,7 +174,9 @@ def prefetch(items: Iterable[T], depth: int = 4) -> Generator[T, None, None]:
     before it. The reader thread is joined whenever this generator ends:
     exhausted, failed, closed early (``close()``, ``break``, garbage collection)
     or interrupted by Ctrl-C; ``items``, if a generator, is closed on the reader
-    thread, so a :class:`VideoSource` always releases its capture.
+    thread, so a :class:`VideoSource` always releases its capture. The join waits
+    for the frame being decoded; if the source itself hangs (a stalled stream), a
+    further Ctrl-C interrupts the join and leaves the daemon thread behind.
 
     Parameters
     ----------

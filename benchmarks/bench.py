@@ -194,7 +194,10 @@ def pipeline_ratio(video: Path, tmp: Path, repeats: int) -> dict[str, float]:
                      "pipeline_no_prefetch": no_prefetch, "cli": cli,
                      "cli_import_only": cli_startup}, repeats)
     frames = decode_only(video)
+    # How many cores the decode alone keeps busy: the headroom left for the model.
+    cpu = interleaved({"decode_only": lambda: decode_only(video)}, repeats, time.process_time)
     return {"frames": frames, **{f"{k}_s": v for k, v in t.items()},
+            "decode_only_cores": cpu["decode_only"] / t["decode_only"],
             "decode_fps": frames / t["decode_only"], "pipeline_fps": frames / t["pipeline"],
             "ratio_pipeline": t["pipeline"] / t["decode_only"],
             "ratio_pipeline_no_prefetch": t["pipeline_no_prefetch"] / t["decode_only"],
@@ -258,7 +261,7 @@ def markdown(res: dict[str, Any]) -> str:
         f" f/s, core {r['core_fps']:,.0f} f/s: **{r['speedup']:,.0f}x**; max relative "
         f"deviation {r['max_relative_deviation']:.1e} |",
         f"| decode only ({p['frames']} frames 640x480) | {p['decode_only_s']:.2f} s "
-        f"({p['decode_fps']:.0f} f/s) |",
+        f"({p['decode_fps']:.0f} f/s), keeping {p['decode_only_cores']:.2f} cores busy |",
         f"| pipeline.run + CSV | {p['pipeline_s']:.2f} s: **{p['ratio_pipeline']:.2f}x** "
         "decode-only |",
         f"| same, decode-ahead off | {p['pipeline_no_prefetch_s']:.2f} s: "
