@@ -124,9 +124,14 @@ class Params(ParamTable):
         choices=("difference", "level"),
     )
     alarm_rule: str = _p(
-        "direction-and-spikes", "Eq. (17): C = I_D and I_P as printed, or 'spikes': C = I_P "
-        "alone (for cameras where approaching objects need not move down)",
-        choices=("direction-and-spikes", "spikes"))
+        "direction-and-spikes", "Eq. (17): C = I_D and I_P as printed; 'spikes': C = I_P "
+        "alone; 'direction-or-expansion': C = (I_D or I_E) and I_P, I_E = the block "
+        "directions point outward (an image expanding anywhere in the view)",
+        choices=("direction-and-spikes", "spikes", "direction-or-expansion"))
+    expansion_threshold: float = _p(
+        0.5, "I_E = 1 when the expansion index (mean outward cosine of the block directions, "
+        "[-1, 1]) exceeds this; used by alarm_rule 'direction-or-expansion'", lo=0, hi=1,
+        hi_open=True)
     spike_at_zero: bool = _p(False, "Eq. (10): whether Y_lob = 0 = threshold counts as a spike")
     eps: float = _p(1e-6, "Eq. (8): guard of the denominator Y_lob + Ybar", lo=0, lo_open=True,
                     hi=1)

@@ -50,6 +50,9 @@ READINGS: dict[str, dict[str, Any]] = {
     "option: alarm_rule=spikes": {"alarm_rule": "spikes"},
     "option: rectified + alarm_rule=spikes": {"medulla_response": "rectified",
                                               "alarm_rule": "spikes"},
+    "option: alarm_rule=direction-or-expansion": {"alarm_rule": "direction-or-expansion"},
+    "option: direction-or-expansion, threshold 0.3": {"alarm_rule": "direction-or-expansion",
+                                                      "expansion_threshold": 0.3},
 }
 
 VARIANTS: dict[str, list[dict[str, Any]]] = {

@@ -33,7 +33,9 @@ lobula_input: level        # ours: Eq. (7) prints the change of sum M; the level
 direction_sign: -1         # ours: Eq. (12) as printed points opposite to the motion
 direction_input: level     # ours: Eq. (13), (14) on the change of the block sums give only a
                            #   transient that flips sign; the level tracks steady motion
-alarm_rule: direction-and-spikes   # paper: Eq. (17) C = I_D and I_P; 'spikes' = I_P alone (option)
+alarm_rule: direction-and-spikes   # paper: Eq. (17) C = I_D and I_P; options: 'spikes' (I_P
+                                   #   alone), 'direction-or-expansion' ((I_D or I_E) and I_P)
+expansion_threshold: 0.5   # ours: I_E of the 'direction-or-expansion' option (docs/model.md)
 spike_at_zero: false       # ours: Eq. (10) read literally spikes at Y_lob = 0 = threshold
 eps: 1.0e-06               # ours: Eq. (8) guard of the denominator Y_lob + Ybar
 width: 128                 # paper: 128 x 128 retina (multiples of 32)

@@ -202,3 +202,35 @@ def test_block_sums_two_tilings_give_16_plus_9_blocks():
     g[4, 4] = 1.0  # in plain block 0 and in offset block 0
     s = block_sums(g)
     assert s[0] == 1.0 and s[16] == 1.0 and s.sum() == 2.0
+
+
+def test_expansion_index_outward_inward_and_translation():
+    from afvnn_cli.avcdm.direction import block_centres, expansion_index
+
+    centres = block_centres(32, 32)
+    assert centres.shape == (25, 2)
+    assert tuple(centres[0]) == (4.0, 4.0) and tuple(centres[16]) == (8.0, 8.0)
+    # vectors pointing away from the grid's centre (16, 16), v upward
+    dx = centres[:, 1] - 16.0
+    dy = 16.0 - centres[:, 0]
+    norm = np.hypot(dx, dy)
+    norm[norm == 0] = 1.0
+    out = np.stack([dx / norm, dy / norm])[None]  # (1, 2, 25)
+    # the centre block (offset tiling, index 20) has no direction: weight 0
+    assert expansion_index(out, centres)[0] == pytest.approx(1.0)
+    assert expansion_index(-out, centres)[0] == pytest.approx(-1.0)
+    # every block moving right: the radial components cancel around the centroid
+    right = np.zeros((1, 2, 25))
+    right[0, 0] = 1.0
+    assert abs(expansion_index(right, centres)[0]) < 1e-12
+    assert expansion_index(np.zeros((1, 2, 25)), centres)[0] == 0.0
+
+
+def test_direction_or_expansion_alarm_rule():
+    i_d = np.array([True, False, False, True])
+    i_e = np.array([False, True, False, True])
+    i_p = np.array([True, True, True, False])
+    assert collision_alarm(i_d, i_p, "direction-or-expansion", i_e).tolist() == [
+        True, True, False, False]
+    with pytest.raises(ValueError):
+        collision_alarm(i_d, i_p, "direction-or-expansion")

@@ -113,3 +113,20 @@ def test_batched_step_equals_independent_streams():
         for key in single:
             np.testing.assert_allclose([r[key][i] for r in rows], single[key], rtol=0,
                                        atol=1e-12, err_msg=key)
+
+
+def test_expansion_option_catches_a_centred_approach_without_new_alarms_on_translation():
+    from afvnn_cli.synth import render
+
+    frames, truth = render("looming", size=(128, 128), frames=80, fps=25.0, seed=0)
+    option = Params().replace(alarm_rule="direction-or-expansion")
+    out = run_model(list(frames), option)
+    regions = regions_from_flags(out["alarm"])
+    (a, b), = truth
+    assert regions and all(a <= s and e <= b + 2 for s, e in regions)
+    # the option only adds alarms to Eq. (17)'s
+    default = run_model(list(render("looming", size=(128, 128), frames=80, fps=25.0,
+                                    seed=0)[0]))["alarm"]
+    assert np.all(out["alarm"] >= default) and out["alarm"].sum() > default.sum()
+    for angle in (0, 45, 90, 135, 180):
+        assert not run_model(bar_frames(angle, n=60), option)["alarm"].any()

@@ -31,7 +31,17 @@ class SpikeWindow:
         return self.window.sum(axis=0) >= self.N_p
 
 
-def collision_alarm(i_d: np.ndarray, i_p: np.ndarray, rule: str = "direction-and-spikes"
-                    ) -> np.ndarray:
-    """Eq. (17): ``C = I_D and I_P``; with ``rule="spikes"``, ``C = I_P`` (our option)."""
-    return i_p.copy() if rule == "spikes" else i_d & i_p
+def collision_alarm(i_d: np.ndarray, i_p: np.ndarray, rule: str = "direction-and-spikes",
+                    i_e: np.ndarray | None = None) -> np.ndarray:
+    """Eq. (17): ``C = I_D and I_P``.
+
+    Our options: ``rule="spikes"`` gives ``C = I_P``; ``rule="direction-or-expansion"``
+    gives ``C = (I_D or I_E) and I_P`` with ``I_E`` the expansion indicator.
+    """
+    if rule == "spikes":
+        return i_p.copy()
+    if rule == "direction-or-expansion":
+        if i_e is None:
+            raise ValueError("rule 'direction-or-expansion' needs the expansion indicator")
+        return (i_d | i_e) & i_p
+    return i_d & i_p

@@ -38,6 +38,50 @@ def block_sums(grid: np.ndarray) -> np.ndarray:
     return np.concatenate([plain.reshape(*lead, -1), offset.reshape(*lead, -1)], axis=-1)
 
 
+@functools.lru_cache(maxsize=8)
+def block_centres(R: int, S: int) -> np.ndarray:
+    """Centres ``(row, col)`` in medulla cells of :func:`block_sums`' blocks, in its order."""
+    plain = [((i + 0.5) * 8, (j + 0.5) * 8) for i in range(R // 8) for j in range(S // 8)]
+    offset = [(4 + (i + 0.5) * 8, 4 + (j + 0.5) * 8)
+              for i in range((R - 8) // 8) for j in range((S - 8) // 8)]
+    return np.array(plain + offset)
+
+
+def expansion_index(X: np.ndarray, centres: np.ndarray) -> np.ndarray:
+    """How much the block directions point away from the centre of activity (ours).
+
+    Not in the paper: an approaching object's image expands, so its blocks'
+    ``(X_lobh, X_lobv)`` point outward from the object, whereas a translating
+    object's all point one way. With weights ``w_b = |(X_lobh, X_lobv)|``, the
+    centre of activity ``c = sum w_b p_b / sum w_b`` over block centres ``p_b``,
+    and ``r_b`` the unit vector from ``c`` to ``p_b`` (v upward), the index is
+    ``sum_b (X_b . r_b) / sum_b w_b``, in ``[-1, 1]``: positive for expansion,
+    negative for contraction, near 0 for translation.
+
+    Parameters
+    ----------
+    X
+        Block potentials ``(X_lobh, X_lobv)``, shape ``(B, 2, blocks)``.
+    centres
+        :func:`block_centres`, shape ``(blocks, 2)``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(B,)``; 0 where no block is active.
+    """
+    w = np.hypot(X[:, 0], X[:, 1])  # (B, blocks)
+    total = w.sum(axis=-1)
+    safe = np.where(total > 0, total, 1.0)
+    c = (w @ centres) / safe[:, None]  # (B, 2): row, col
+    dx = centres[None, :, 1] - c[:, None, 1]
+    dy = c[:, None, 0] - centres[None, :, 0]  # rows grow downward, v upward
+    dist = np.hypot(dx, dy)
+    dist[dist == 0] = 1.0
+    radial = (X[:, 0] * dx + X[:, 1] * dy) / dist
+    return np.where(total > 0, radial.sum(axis=-1) / safe, 0.0)
+
+
 class DirectionBlocks:
     """Eq. (13), (14): one shunting neuron pair ``(X_lobh, X_lobv)`` per block.
 
@@ -49,6 +93,11 @@ class DirectionBlocks:
         self.A, self.B, self.dt, self.form, self.mode = A, B, dt, form, mode
         self._prev: np.ndarray | None = None
         self._X: np.ndarray | None = None
+
+    @property
+    def potentials(self) -> np.ndarray | None:
+        """Every block's ``(X_lobh, X_lobv)`` after the last step, shape ``(B, 2, blocks)``."""
+        return self._X
 
     def step(self, m2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Returns ``(X_lobh, X_lobv, winner)`` of the block with the largest ``|Xh| + |Xv|``.

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from afvnn_cli.avcdm.alarm import SpikeWindow, collision_alarm, direction_indicator
-from afvnn_cli.avcdm.direction import DirectionBlocks
+from afvnn_cli.avcdm.direction import DirectionBlocks, block_centres, expansion_index
 from afvnn_cli.avcdm.spiking import AdaptiveThreshold
 from afvnn_cli.core.network import AFVNN
 from afvnn_cli.params import Params
@@ -54,6 +54,11 @@ class AFVNNModel:
         x_h, x_v, block = self.direction.step(out.m2)  # Eq. (13), (14)
         i_d = direction_indicator(x_h, x_v)  # Eq. (15)
         i_p = self.window.step(spike)  # Eq. (16)
+        i_e = None
+        if self.params.alarm_rule == "direction-or-expansion":
+            centres = block_centres(*out.m2.shape[-2:])
+            i_e = expansion_index(self.direction.potentials, centres) > (
+                self.params.expansion_threshold)
         drive = out.lobula_drive
         return {
             "membrane_potential": y.copy(),
@@ -63,7 +68,7 @@ class AFVNNModel:
             "direction_v": x_v,
             "direction_ok": i_d.astype(np.int64),
             "spike_ok": i_p.astype(np.int64),
-            "alarm": collision_alarm(i_d, i_p, self.params.alarm_rule).astype(np.int64),
+            "alarm": collision_alarm(i_d, i_p, self.params.alarm_rule, i_e).astype(np.int64),
             "lobula_input": drive,
             "lobula_input_norm": drive / (self.params.A_P + np.abs(drive)),
             "medulla_sum": out.medulla_sum.copy(),
