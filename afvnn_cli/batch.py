@@ -232,7 +232,8 @@ def evaluate_video(task: VideoTask, progress: Progress | None = None) -> list[Vi
     try:
         written = task_outputs(task)
         models = [make_model(m, task.table(m)) for m in task.models]
-        runs = run_models(task.path, models, _sinks(task, written), tick)
+        # One decoder thread per video: batch parallelism is across videos (--jobs).
+        runs = run_models(task.path, models, _sinks(task, written), tick, decode_threads=1)
     except AfvnnError as exc:
         error = str(exc)
     except OSError as exc:

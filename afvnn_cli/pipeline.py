@@ -157,11 +157,13 @@ def run_models(
     models: Sequence[Model],
     sinks_per_model: Sequence[Sequence[Sink]] | None = None,
     progress: Progress | None = None,
+    decode_threads: int | None = None,
 ) -> list[RunResult]:
     """Run several models over ONE decode of ``source``; one result per model, in order.
 
     Every model sees the same gray frames, so the models must agree on the frame
-    size (``width``, ``height`` of their tables).
+    size (``width``, ``height`` of their tables). ``decode_threads`` caps the
+    video decoder's threads (:class:`~afvnn_cli.video.VideoSource`).
 
     Raises
     ------
@@ -178,7 +180,7 @@ def run_models(
     if len(set(sizes.values())) > 1:
         got = ", ".join(f"{name} {w}x{h}" for name, (w, h) in sizes.items())
         raise ParamError(f"models read the video once and must share the frame size; got {got}")
-    video = VideoSource(source, next(iter(sizes.values())))
+    video = VideoSource(source, next(iter(sizes.values())), decode_threads)
     infos = [
         RunInfo(
             source=video.name,

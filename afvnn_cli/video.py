@@ -91,7 +91,8 @@ class VideoSource:
         The source is missing, a directory, or not decodable.
     """
 
-    def __init__(self, source: str | int | os.PathLike[str], size: tuple[int, int] = (128, 128)):
+    def __init__(self, source: str | int | os.PathLike[str], size: tuple[int, int] = (128, 128),
+                 decode_threads: int | None = None):
         self.source = _parse_source(source)
         self.name = describe_source(source)
         self.size = size
@@ -99,7 +100,7 @@ class VideoSource:
         if is_file:
             check_video_file(self.source)
         self._is_file = is_file
-        self._cap = cv2.VideoCapture(self.source)
+        self._cap = self._open(decode_threads)
         if not self._cap.isOpened():
             self._cap.release()
             what = "camera" if isinstance(self.source, int) else "video"
@@ -113,6 +114,22 @@ class VideoSource:
         )
         self.input_width = int(self._cap.get(cv2.CAP_PROP_FRAME_WIDTH))
         self.input_height = int(self._cap.get(cv2.CAP_PROP_FRAME_HEIGHT))
+
+    def _open(self, decode_threads: int | None) -> cv2.VideoCapture:
+        """Open the source; ``decode_threads`` caps FFmpeg's decoder threads for a file.
+
+        FFmpeg decodes on as many threads as there are cores by default. A batch
+        worker asks for one, so that ``--jobs N`` keeps N cores busy rather than
+        N workers fighting over every core. Sources FFmpeg does not open (an image
+        sequence pattern) fall back to OpenCV's own choice of backend.
+        """
+        if decode_threads is not None and self._is_file:
+            cap = cv2.VideoCapture(self.source, cv2.CAP_FFMPEG,
+                                   [cv2.CAP_PROP_N_THREADS, decode_threads])
+            if cap.isOpened():
+                return cap
+            cap.release()
+        return cv2.VideoCapture(self.source)
 
     def time_of(self, index: int) -> float:
         return index / self.fps if self.fps else float(index)
