@@ -133,6 +133,10 @@ class Params(ParamTable):
         "[-1, 1]) exceeds this; used by alarm_rule 'direction-or-expansion'", lo=0, hi=1,
         hi_open=True)
     spike_at_zero: bool = _p(False, "Eq. (10): whether Y_lob = 0 = threshold counts as a spike")
+    precision: str = _p(
+        "float64", "Array precision of the retina, lamina and medulla (the lobula and AVCDM "
+        "stay float64): 'float32' is faster, see docs/performance.md",
+        choices=("float64", "float32"))
     eps: float = _p(1e-6, "Eq. (8): guard of the denominator Y_lob + Ybar", lo=0, lo_open=True,
                     hi=1)
     width: int = _p(128, "Retina width M in pixels (multiple of 32)", lo=32, hi=4096)

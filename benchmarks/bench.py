@@ -90,9 +90,10 @@ def interleaved(variants: dict[str, Callable[[], Any]], repeats: int,
     return {name: statistics.median(ts) for name, ts in times.items()}
 
 
-def _feed(name: str, stacks: list[np.ndarray], batch: int = 1) -> Callable[[], None]:
+def _feed(name: str, stacks: list[np.ndarray], batch: int = 1,
+          params: Any = None) -> Callable[[], None]:
     def go() -> None:
-        model = make_model(name, batch=batch)
+        model = make_model(name, params, batch=batch)
         for stack in stacks:
             model.step(stack)
     return go
@@ -112,6 +113,10 @@ def core_fps(n: int, repeats: int) -> dict[str, float]:
     inputs = {"random": random_frames(n), "looming": looming(n)}
     variants = {f"{model}/{kind}": _feed(model, [f[None] for f in frames])
                 for model in ("afvnn", "lgmd") for kind, frames in inputs.items()}
+    f32 = Params().replace(precision="float32")
+    variants.update({f"afvnn float32/{kind}": _feed("afvnn", [f[None] for f in frames],
+                                                      params=f32)
+                     for kind, frames in inputs.items()})
     wall = interleaved(variants, repeats)
     cpu = interleaved(variants, repeats, time.process_time)
     return {**{key: n / t for key, t in wall.items()},
@@ -122,11 +127,15 @@ def batched_core(n: int, repeats: int, batch: int = 16) -> dict[str, float]:
     rng = np.random.default_rng(1)
     stacks = list(rng.integers(0, 256, (n, batch, SIDE, SIDE), dtype=np.uint8))
     singles = [s[:1] for s in stacks]
+    f32 = Params().replace(precision="float32")
     t = interleaved({"single": _feed("afvnn", singles),
-                     "batched": _feed("afvnn", stacks, batch)}, repeats)
+                     "batched": _feed("afvnn", stacks, batch),
+                     "batched_f32": _feed("afvnn", stacks, batch, f32)}, repeats)
     single, per_stream = n / t["single"], n * batch / t["batched"]
     return {"batch": batch, "single_fps": single, "batched_fps_per_stream": per_stream,
-            "per_frame_cost_ratio": per_stream / single}
+            "per_frame_cost_ratio": per_stream / single,
+            "batched_float32_fps_per_stream": n * batch / t["batched_f32"],
+            "per_frame_cost_ratio_float32": n * batch / t["batched_f32"] / single}
 
 
 def reference_ratio(n: int, repeats: int) -> dict[str, float]:
@@ -276,6 +285,9 @@ def markdown(res: dict[str, Any]) -> str:
         f"| batched core, B = {bc['batch']}, per stream / single | "
         f"{bc['batched_fps_per_stream']:,.0f} / {bc['single_fps']:,.0f} f/s: "
         f"**{bc['per_frame_cost_ratio']:.2f}x** |",
+        f"| batched core float32, B = {bc['batch']}, per stream / single float64 | "
+        f"{bc['batched_float32_fps_per_stream']:,.0f} / {bc['single_fps']:,.0f} f/s: "
+        f"**{bc['per_frame_cost_ratio_float32']:.2f}x** |",
     ])
 
 

@@ -130,3 +130,14 @@ def test_expansion_option_catches_a_centred_approach_without_new_alarms_on_trans
     assert np.all(out["alarm"] >= default) and out["alarm"].sum() > default.sum()
     for angle in (0, 45, 90, 135, 180):
         assert not run_model(bar_frames(angle, n=60), option)["alarm"].any()
+
+
+@pytest.mark.parametrize("frames", [ground_approach_frames(), looming_frames(n=40, contact=36),
+                                    bar_frames(270, n=40)], ids=["ground", "looming", "bar-down"])
+def test_float32_precision_keeps_every_decision(frames):
+    f64 = run_model(frames)
+    f32 = run_model(frames, Params().replace(precision="float32"))
+    for key in ("spike", "direction_ok", "spike_ok", "alarm", "direction_block"):
+        np.testing.assert_array_equal(f32[key], f64[key], err_msg=key)
+    np.testing.assert_allclose(f32["membrane_potential"], f64["membrane_potential"], atol=1e-4)
+    assert f32["membrane_potential"].dtype == np.float64  # the lobula stays float64

@@ -9,6 +9,8 @@ import numpy as np
 # weighted sum equals the plain sum divided by 8 exactly.
 _NEIGHBOURS = np.ones((3, 3))
 _NEIGHBOURS[1, 1] = 0.0
+# OpenCV's output depth for each array precision.
+_DEPTH = {np.dtype(np.float64): cv2.CV_64F, np.dtype(np.float32): cv2.CV_32F}
 
 
 def cartridges(p: np.ndarray, w: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
@@ -27,9 +29,9 @@ def cartridges(p: np.ndarray, w: np.ndarray, out: np.ndarray | None = None) -> n
     p
         Photoreceptor signals, shape ``(..., M, N)`` with ``M, N`` multiples of 8.
     w
-        The 3x3 weights ``w_uv``, float64.
+        The 3x3 weights ``w_uv``, of ``p``'s dtype (float64 or float32).
     out
-        Optional float64 array of the result's shape to write into.
+        Optional array of the result's shape and ``p``'s dtype to write into.
 
     Returns
     -------
@@ -38,13 +40,15 @@ def cartridges(p: np.ndarray, w: np.ndarray, out: np.ndarray | None = None) -> n
     """
     *lead, M, N = p.shape
     m, n = M // 8, N // 8
-    if p.dtype != np.float64 or not p.flags.c_contiguous:
-        p = np.ascontiguousarray(p, dtype=np.float64)
+    dtype = p.dtype if p.dtype in (np.float32, np.float64) else np.dtype(np.float64)
+    if p.dtype != dtype or not p.flags.c_contiguous:
+        p = np.ascontiguousarray(p, dtype=dtype)
     flat = p.reshape(-1, N)
-    full = cv2.filter2D(flat, cv2.CV_64F, w, borderType=cv2.BORDER_REPLICATE)
+    full = cv2.filter2D(flat, _DEPTH[dtype], w.astype(dtype, copy=False),
+                        borderType=cv2.BORDER_REPLICATE)
     inner = full.reshape(*lead, m, 8, n, 8)[..., 1:7, :, 1:7]
     if out is None:
-        out = np.empty((*lead, 6 * m, 6 * n))
+        out = np.empty((*lead, 6 * m, 6 * n), dtype=dtype)
     out.reshape(*lead, m, 6, n, 6)[...] = inner
     return out
 
@@ -60,22 +64,24 @@ class NeighbourMean:
     that exist.
     """
 
-    def __init__(self, shape: tuple[int, ...], border: str):
+    def __init__(self, shape: tuple[int, ...], border: str, dtype: type = np.float64):
         *lead, R, S = shape
         self.border = border
         self.shape = (*lead, R + 2, S + 2)
-        self._full = np.empty(self.shape)
-        self._kernel = _NEIGHBOURS / 8.0 if border != "mean-existing" else _NEIGHBOURS
+        self.dtype = np.dtype(dtype)
+        self._full = np.empty(self.shape, dtype=self.dtype)
+        kernel = _NEIGHBOURS / 8.0 if border != "mean-existing" else _NEIGHBOURS
+        self._kernel = kernel.astype(self.dtype)
         self._count: np.ndarray | None = None
         if border == "mean-existing":
             count = np.full((R, S), 8.0)
             count[0, :] = count[-1, :] = count[:, 0] = count[:, -1] = 5.0
             count[0, 0] = count[0, -1] = count[-1, 0] = count[-1, -1] = 3.0
-            self._count = count
+            self._count = count.astype(self.dtype)
 
     def padded(self) -> np.ndarray:
         """A zeroed padded grid; write the values into ``[..., 1:-1, 1:-1]``."""
-        return np.zeros(self.shape)
+        return np.zeros(self.shape, dtype=self.dtype)
 
     def __call__(self, pad: np.ndarray) -> np.ndarray:
         """The neighbour means of the grid held in ``pad``'s interior.
@@ -89,7 +95,7 @@ class NeighbourMean:
             pad[..., :, 0] = pad[..., :, 1]
             pad[..., :, -1] = pad[..., :, -2]
         width = self.shape[-1]
-        cv2.filter2D(pad.reshape(-1, width), cv2.CV_64F, self._kernel,
+        cv2.filter2D(pad.reshape(-1, width), _DEPTH[self.dtype], self._kernel,
                      dst=self._full.reshape(-1, width), borderType=cv2.BORDER_CONSTANT)
         inner = self._full[..., 1:-1, 1:-1]
         if self._count is not None:

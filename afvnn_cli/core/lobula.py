@@ -12,7 +12,7 @@ def lobula_input(M: np.ndarray, total_prev: np.ndarray) -> tuple[np.ndarray, np.
     -------
     (drive, total)
         The frame-to-frame change of the summed medulla output, and the sum itself
-        (the next frame's ``f(sum M)``).
+        (the next frame's ``f(sum M)``), both float64 whatever ``M``'s precision.
     """
-    total = M.sum(axis=(-2, -1))
+    total = M.sum(axis=(-2, -1), dtype=np.float64)
     return total - total_prev, total

@@ -38,7 +38,7 @@ def block_features(x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     x
         LMC potentials, shape ``(..., 6m, 6n)``.
     out
-        Optional ``(..., 4, 2m * 2n)`` float64 array to write into.
+        Optional ``(..., 4, 2m * 2n)`` array of ``x``'s dtype to write into.
 
     Returns
     -------
@@ -51,7 +51,8 @@ def block_features(x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     blocks = x.reshape(*lead, R // 3, 3, S // 3, 3)
     nd = len(lead)
     rows = np.ascontiguousarray(blocks.transpose(*range(nd), nd + 1, nd + 3, nd, nd + 2))
-    return np.matmul(_FEATURES, rows.reshape(*lead, 9, -1), out=out)
+    features = _FEATURES if x.dtype == np.float64 else _FEATURES.astype(x.dtype)
+    return np.matmul(features, rows.reshape(*lead, 9, -1), out=out)
 
 
 def correlate_features(F: np.ndarray, F_prev: np.ndarray, signs: np.ndarray,
@@ -100,9 +101,11 @@ def correlation(x: np.ndarray, x_prev: np.ndarray, sign: int) -> np.ndarray:
 def medulla_output(m: np.ndarray, sigmoid: str, out: np.ndarray | None = None) -> np.ndarray:
     """Eq. (6): ``M_pq = 1 / (1 + exp(-m_pq)) - 0.5`` (or ``exp(1 - m)`` as printed)."""
     z = np.negative(m, out=out) if sigmoid == "exp(-m)" else np.subtract(1.0, m, out=out)
-    # clip to [-700, 700] (np.clip's wrapper costs more than the two ufuncs)
-    np.maximum(z, -700.0, out=z)
-    np.minimum(z, 700.0, out=z)
+    # clip so that exp stays finite: e^700 in float64, e^80 in float32 (np.clip's
+    # wrapper costs more than the two ufuncs)
+    limit = 80.0 if z.dtype == np.float32 else 700.0
+    np.maximum(z, -limit, out=z)
+    np.minimum(z, limit, out=z)
     np.exp(z, out=z)
     z += 1.0
     np.divide(1.0, z, out=z)

@@ -8,6 +8,7 @@ shape and updated in place; the 3x3 stages are OpenCV filters over the whole
 
 from __future__ import annotations
 
+import functools
 from typing import NamedTuple
 
 import numpy as np
@@ -48,24 +49,25 @@ class NetworkOutput(NamedTuple):
 class _Buffers:
     """The per-cell state and work arrays of ``B`` streams of ``H x W`` frames."""
 
-    def __init__(self, B: int, H: int, W: int, border: str):
+    def __init__(self, B: int, H: int, W: int, border: str, dtype: type = np.float64):
         R, S = 6 * H // 8, 6 * W // 8
         cells = (R // 3) * (S // 3)
-        self.L = np.empty((B, H, W))
-        self.L_prev = np.empty((B, H, W))
-        self.p = np.empty((B, H, W))
-        self.X = np.empty((B, R, S))
-        self.X_prev = np.empty((B, R, S))
-        self.neighbour_mean = NeighbourMean((B, R, S), border)
+        f = functools.partial(np.empty, dtype=dtype)
+        self.L = f((B, H, W))
+        self.L_prev = f((B, H, W))
+        self.p = f((B, H, W))
+        self.X = f((B, R, S))
+        self.X_prev = f((B, R, S))
+        self.neighbour_mean = NeighbourMean((B, R, S), border, dtype)
         # E is kept padded, the layout NeighbourMean filters: (padded, interior view).
         self.E = self._padded()
         self.E_prev = self._padded()
-        self.Y = np.empty((B, R, S))
-        self.x = np.zeros((B, R, S))
-        self.F = np.empty((B, 4, cells))
-        self.F_prev = np.zeros((B, 4, cells))
-        self.m = np.empty((B, 3, cells))
-        self.M = np.empty((B, R // 3, S // 3))
+        self.Y = f((B, R, S))
+        self.x = np.zeros((B, R, S), dtype=dtype)
+        self.F = f((B, 4, cells))
+        self.F_prev = np.zeros((B, 4, cells), dtype=dtype)
+        self.m = f((B, 3, cells))
+        self.M = f((B, R // 3, S // 3))
         self.M_flat = self.M.reshape(B, cells)
         self.m2 = self.m[:, 1:].reshape(B, 2, R // 3, S // 3)
 
@@ -85,7 +87,8 @@ class AFVNN:
     def __init__(self, params: Params | None = None, batch: int = 1):
         self.params = params or Params()
         self.batch = batch
-        self._w = np.asarray(self.params.w_uv, dtype=np.float64)
+        self._dtype = np.dtype(self.params.precision)
+        self._w = np.asarray(self.params.w_uv, dtype=self._dtype)
         P = self.params
         # Row signs of correlate_features: m (Eq. 5), then m2h and m2v (Eq. 12).
         self._signs = np.array([[P.correlator_sign], [P.direction_sign], [P.direction_sign]],
@@ -138,7 +141,7 @@ class AFVNN:
         medulla_output(m, P.medulla_sigmoid, out=b.M_flat)  # Eq. (6)
         M = b.M
         if self._first:
-            self._total_prev = M.sum(axis=(-2, -1))
+            self._total_prev = M.sum(axis=(-2, -1), dtype=np.float64)
         drive, self._total_prev = lobula_input(M, self._total_prev)
         if P.lobula_input == "level":
             drive = self._total_prev
@@ -151,6 +154,6 @@ class AFVNN:
             raise ValueError(f"expected frames of shape ({self.batch}, H, W), got {shape}")
         b = self._buf
         if b is None or b.L.shape != shape:
-            b = self._buf = _Buffers(*shape, self.params.border)
+            b = self._buf = _Buffers(*shape, self.params.border, self._dtype)
             self._first = True
         return b

@@ -6,9 +6,9 @@ import numpy as np
 
 
 def luminance(frames: np.ndarray, scale: str, out: np.ndarray | None = None) -> np.ndarray:
-    """Gray levels as float64 luminance: ``g / 255`` for ``scale="unit"``, ``g`` for ``"8bit"``."""
+    """Gray levels as luminance: ``g / 255`` for ``scale="unit"``, ``g`` for ``"8bit"``."""
     if out is None:
-        out = np.empty(frames.shape)
+        out = np.empty(frames.shape)  # float64; pass ``out`` for another precision
     # A cast copy, then an in-place product: faster than one mixed-type ufunc.
     np.copyto(out, frames, casting="unsafe")
     if scale == "unit":
