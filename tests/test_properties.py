@@ -9,6 +9,7 @@ n_sp <= n_ts) are met by construction; the retina size is the frames' size.
 from __future__ import annotations
 
 import dataclasses
+import os
 import warnings
 from typing import Any
 
@@ -25,7 +26,10 @@ _CAP = 1e6  # upper end for floats without an upper bound
 _INT_CAP = 1000  # and for integers (windows longer than the run behave alike)
 _ULP = float(np.finfo(np.float64).eps)
 
+# Derandomized so that CI runs the same examples every time; set AFVNN_HYPOTHESIS_RANDOM=1
+# to explore new ones (with --hypothesis-seed to replay one).
 SETTINGS = settings(max_examples=120, deadline=None, database=None,
+                    derandomize=not os.environ.get("AFVNN_HYPOTHESIS_RANDOM"),
                     suppress_health_check=[HealthCheck.too_slow])
 
 
