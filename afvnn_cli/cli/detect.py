@@ -19,7 +19,7 @@ from afvnn_cli.cli.common import (
     resolve_params,
 )
 from afvnn_cli.cli.model_options import build_models, model_options, per_model_path
-from afvnn_cli.errors import EXIT_INTERRUPTED, AfvnnError, OutputError
+from afvnn_cli.errors import EXIT_INTERRUPTED, OutputError, VideoTruncatedError
 from afvnn_cli.evaluation.metrics import score_video
 from afvnn_cli.labels import read_labels
 from afvnn_cli.pipeline import RunResult, run_models
@@ -217,6 +217,4 @@ def detect(source: str, params_file: str | None, assignments: tuple[str, ...],
         click.echo("afvnn: error: interrupted; outputs hold the frames processed", err=True)
         sys.exit(EXIT_INTERRUPTED)
     if result.error:
-        err = AfvnnError(result.error)
-        err.exit_code = 1
-        raise err
+        raise VideoTruncatedError(result.error)  # exit 1: the outputs hold the frames before it
