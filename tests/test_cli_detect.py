@@ -136,3 +136,34 @@ def test_python_m_entry_point_and_stderr_only_errors(tmp_path):
     assert proc.returncode == 2
     assert proc.stdout == ""
     assert proc.stderr.strip().count("\n") == 0 and "video not found" in proc.stderr
+
+
+def test_progress_bar_only_for_a_person_at_a_terminal(monkeypatch):
+    from afvnn_cli.cli import common
+
+    class Tty:
+        @staticmethod
+        def isatty() -> bool:
+            return True
+
+    monkeypatch.delenv("CI", raising=False)
+    monkeypatch.setattr(common.sys, "stderr", Tty())
+    assert common.progress_enabled(quiet=False)
+    assert not common.progress_enabled(quiet=True)
+    monkeypatch.setenv("CI", "true")
+    assert not common.progress_enabled(quiet=False)
+    monkeypatch.delenv("CI")
+    monkeypatch.setattr(common.sys, "stderr", type("Pipe", (), {"isatty": staticmethod(
+        lambda: False)})())
+    assert not common.progress_enabled(quiet=False)
+
+
+def test_retina_size_is_configurable(approach, tmp_path):
+    csv = tmp_path / "small.csv"
+    res = CliRunner().invoke(cli, ["detect", str(approach), "--set", "width=64",
+                                   "--set", "height=96", "--csv", str(csv), "-q"])
+    assert res.exit_code == 0, res.output
+    df = pd.read_csv(csv)
+    assert len(df) == 60 and df.membrane_potential.abs().max() > 0
+    bad = CliRunner().invoke(cli, ["detect", str(approach), "--set", "width=100"])
+    assert bad.exit_code == 2 and "multiple of 32" in bad.output
