@@ -12,6 +12,25 @@ from typing import IO, Any
 from afvnn_cli.errors import OutputError
 
 
+def _check_target(path: Path) -> Path:
+    """The checks that give a clear message: a directory, a missing or read-only parent."""
+    parent = path.parent if str(path.parent) else Path(".")
+    if path.is_dir():
+        raise OutputError(f"output path is a directory: {path}")
+    if not parent.is_dir():
+        raise OutputError(f"output directory does not exist: {parent}")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise OutputError(f"output directory is not writable: {parent}")
+    return parent
+
+
+def _temp_beside(path: Path, suffix: str) -> tuple[int, str]:
+    try:
+        return tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
+    except OSError as exc:
+        raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from None
+
+
 def check_writable(path: str | os.PathLike[str]) -> Path:
     """Fail early, before any work, when ``path`` cannot be written.
 
@@ -21,19 +40,10 @@ def check_writable(path: str | os.PathLike[str]) -> Path:
         The parent directory is missing or not writable, or the path is a directory.
     """
     path = Path(path)
-    parent = path.parent if str(path.parent) else Path(".")
-    if path.is_dir():
-        raise OutputError(f"output path is a directory: {path}")
-    if not parent.is_dir():
-        raise OutputError(f"output directory does not exist: {parent}")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise OutputError(f"output directory is not writable: {parent}")
+    _check_target(path)
     # os.access trusts permission bits, which root bypasses; a read-only mount or a
     # pseudo file system (/sys) refuses even root, so try a file for real.
-    try:
-        fd, probe = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".probe", dir=parent)
-    except OSError as exc:
-        raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from None
+    fd, probe = _temp_beside(path, ".probe")
     os.close(fd)
     os.unlink(probe)
     return path
@@ -47,13 +57,10 @@ class AtomicFile:
     """
 
     def __init__(self, path: str | os.PathLike[str], mode: str = "w", **kwargs: Any):
-        self.path = check_writable(path)
-        try:
-            fd, tmp = tempfile.mkstemp(
-                prefix=f".{self.path.name}.", suffix=".tmp", dir=self.path.parent or "."
-            )
-        except OSError as exc:
-            raise OutputError(f"cannot write {self.path}: {exc.strerror or exc}") from None
+        self.path = Path(path)
+        _check_target(self.path)
+        # Creating the temporary file is itself the real test of writability.
+        fd, tmp = _temp_beside(self.path, ".tmp")
         self.tmp = Path(tmp)
         self.file: IO[Any] = os.fdopen(fd, mode, **kwargs)
         self.done = False
@@ -93,7 +100,4 @@ def atomic_write(path: str | os.PathLike[str], mode: str = "w", **kwargs: Any) -
     except BaseException:
         f.abort()
         raise
-    try:
-        f.commit()
-    except OSError as exc:
-        raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from None
+    f.commit()
