@@ -51,6 +51,8 @@ _PROGRESS_EVERY = 10
 #: Set in a pool worker by :func:`afvnn_cli.executors.init_worker`: where
 #: :func:`evaluate_video` sends its progress when called without a callback.
 worker_progress: Progress | None = None
+#: Whether to decode on a reader thread; off in a pool worker, which has one core.
+decode_ahead = True
 
 
 @dataclass(frozen=True)
@@ -233,7 +235,8 @@ def evaluate_video(task: VideoTask, progress: Progress | None = None) -> list[Vi
         written = task_outputs(task)
         models = [make_model(m, task.table(m)) for m in task.models]
         # One decoder thread per video: batch parallelism is across videos (--jobs).
-        runs = run_models(task.path, models, _sinks(task, written), tick, decode_threads=1)
+        runs = run_models(task.path, models, _sinks(task, written), tick, decode_threads=1,
+                          decode_ahead=decode_ahead)
     except AfvnnError as exc:
         error = str(exc)
     except OSError as exc:

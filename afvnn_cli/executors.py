@@ -17,6 +17,7 @@ import logging
 import multiprocessing as mp
 import queue
 import signal
+import sys
 import threading
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -30,9 +31,11 @@ from afvnn_cli.errors import AfvnnError
 
 EXECUTORS = ("local", "dask")
 DASK_EXTRA = "pip install 'afvnn[dask]'"
-# "spawn" gives each worker a fresh interpreter: no OpenCV thread pool or rich
-# console state inherited from the parent, and the same start-up on every OS.
-_START_METHOD = "spawn"
+# On Linux a forked worker starts in milliseconds with afvnn already imported; a
+# spawned one spends ~0.5 s importing it (pandas most of that), which on two cores
+# costed --jobs 2 a third of its gain on 8 short videos (docs/performance.md).
+# Elsewhere fork is unsafe (macOS) or missing (Windows).
+_START_METHOD = "fork" if sys.platform.startswith("linux") else "spawn"
 # Seconds to wait for an existing Dask scheduler before giving up.
 _CONNECT_TIMEOUT = "10s"
 _progress_queue: Any = None
@@ -68,6 +71,7 @@ def init_worker(progress_queue: Any = None) -> None:
     """Process-pool initializer: one OpenCV thread per worker, Ctrl-C left to the parent."""
     global _progress_queue
     cv2.setNumThreads(1)
+    batch.decode_ahead = False  # --jobs N workers keep N cores busy; a reader thread adds none
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _progress_queue = progress_queue
     if progress_queue is not None:
@@ -80,22 +84,42 @@ def _queue_progress(name: str, done: int) -> None:
 
 
 def run_local(tasks: Sequence[VideoTask], jobs: int, progress: Progress | None = None) -> Results:
-    """A process pool of ``jobs`` workers; ``jobs == 1`` (or one video) runs in this process."""
+    """A process pool of ``jobs`` workers; ``jobs == 1`` (or one video) runs in this process.
+
+    The workers start now, not at the first ``next``: with fork they must start
+    before the caller starts threads of its own (a progress display), whose locks
+    a forked child would inherit.
+    """
     if jobs <= 1 or len(tasks) <= 1:
-        for task in tasks:
-            res = evaluate_video(task, progress)
-            if any(r.interrupted for r in res):  # an unfinished video is not a result
-                raise KeyboardInterrupt
-            yield res
-        return
+        return _run_here(tasks, progress)
     ctx = mp.get_context(_START_METHOD)
     q = ctx.Queue() if progress is not None else None
     pool = ProcessPoolExecutor(min(jobs, len(tasks)), mp_context=ctx,
                                initializer=init_worker, initargs=(q,))
     try:
-        with sigint_ignored():  # the workers start (on submit) with Ctrl-C ignored
+        # The workers start on the first submit, with Ctrl-C ignored and OpenCV's pool
+        # down to one thread: a forked child that resizes an inherited pool hangs.
+        with sigint_ignored(), _opencv_threads(1):
             owner: dict[Future[list[VideoResult]], VideoTask] = {
                 pool.submit(evaluate_video, t): t for t in tasks}
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    return _collect(pool, owner, q, progress)
+
+
+def _run_here(tasks: Sequence[VideoTask], progress: Progress | None) -> Results:
+    for task in tasks:
+        with _opencv_threads(1):  # as in a worker: the decoder has the other core
+            res = evaluate_video(task, progress)
+        if any(r.interrupted for r in res):  # an unfinished video is not a result
+            raise KeyboardInterrupt
+        yield res
+
+
+def _collect(pool: ProcessPoolExecutor, owner: dict[Future[list[VideoResult]], VideoTask],
+             q: Any, progress: Progress | None) -> Results:
+    try:
         pending = set(owner)
         while pending:
             done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
@@ -114,6 +138,16 @@ def run_local(tasks: Sequence[VideoTask], jobs: int, progress: Progress | None =
         if q is not None:
             q.close()
     pool.shutdown()
+
+
+@contextlib.contextmanager
+def _opencv_threads(n: int) -> Iterator[None]:
+    previous = cv2.getNumThreads()
+    cv2.setNumThreads(n)
+    try:
+        yield
+    finally:
+        cv2.setNumThreads(previous)
 
 
 @contextlib.contextmanager
@@ -160,6 +194,7 @@ def import_distributed() -> Any:
 def dask_worker(task: VideoTask) -> list[VideoResult]:
     """The Dask task of one video: :func:`evaluate_video` with one OpenCV thread."""
     cv2.setNumThreads(1)  # the worker has one thread; OpenCV's own pool would oversubscribe
+    batch.decode_ahead = False
     return evaluate_video(task)
 
 

@@ -158,12 +158,15 @@ def run_models(
     sinks_per_model: Sequence[Sequence[Sink]] | None = None,
     progress: Progress | None = None,
     decode_threads: int | None = None,
+    decode_ahead: bool = True,
 ) -> list[RunResult]:
     """Run several models over ONE decode of ``source``; one result per model, in order.
 
     Every model sees the same gray frames, so the models must agree on the frame
     size (``width``, ``height`` of their tables). ``decode_threads`` caps the
-    video decoder's threads (:class:`~afvnn_cli.video.VideoSource`).
+    video decoder's threads (:class:`~afvnn_cli.video.VideoSource`);
+    ``decode_ahead`` decodes on a reader thread while the models run (off: all on
+    the caller's thread, for a worker that has one core).
 
     Raises
     ------
@@ -197,7 +200,7 @@ def run_models(
         for m in models
     ]
     # Decode on a reader thread, overlapping the models; closing joins it.
-    it = prefetch(video)
+    it = prefetch(video) if decode_ahead else iter(video)
     try:
         # Peek the first frame so that an empty video fails before any output is opened.
         first = next(it)

@@ -48,7 +48,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--real", type=Path, default=here.parent / "shared" / "data" / "real-clips")
     ap.add_argument("--seeds", type=int, default=2)
     args = ap.parse_args(argv)
-    p64, p32 = Params(), Params().replace(precision="float32")
+    p64, p32 = Params(precision="float64"), Params(precision="float32")
     rows = []
     for name, frames, _ in suite(args.seeds):
         rows.append((name, *compare(_run_frames(p64, frames), _run_frames(p32, frames))))

@@ -191,11 +191,12 @@ DECISIONS = ("spike", "direction_ok", "spike_ok", "alarm")
 
 
 def compare(core_rows: list[dict[str, Any]], ref_rows: list[dict[str, Any]], columns: Any,
-            stream: int = 0, tol: float = 1e-9) -> float:
+            stream: int = 0, tol: float = 1e-9, tols: dict[str, float] | None = None) -> float:
     """Check the core's records (stream ``stream`` of each) against the reference's.
 
     Values must agree within ``tol`` (relative, or absolute near 0: Eq. 8's
     Yhat = (Y - Ybar)/(Y + Ybar) magnifies rounding where Y is close to -Ybar),
+    or within ``tols[column]`` for the columns it names,
     the 0/1 decisions exactly. The winning direction block may differ only where
     blocks tie to within rounding: the core's block must be one of the
     reference's maxima.
@@ -222,6 +223,7 @@ def compare(core_rows: list[dict[str, Any]], ref_rows: list[dict[str, Any]], col
                 assert sizes[got] >= top - tol * max(1.0, top), f"{col} at frame {frame}"
             else:
                 dev = abs(got - want) / max(1.0, abs(want))
-                assert dev <= tol, f"{col} differs at frame {frame}: {got!r} vs {want!r}"
+                bound = (tols or {}).get(col, tol)
+                assert dev <= bound, f"{col} differs at frame {frame}: {got!r} vs {want!r}"
                 worst = max(worst, dev)
     return worst

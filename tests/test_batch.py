@@ -250,3 +250,41 @@ def test_real_clips(real_clips: Path, tmp_path: Path) -> None:
     # On a negative every alarm is a false alarm.
     assert by_name[neg]["metrics"]["false_alarms"] == by_name[neg]["detected"]
     assert doc["totals"]["videos"] == 2 and doc["totals"]["negatives"] == 1
+
+
+_AFTER_OPENCV_POOL = """
+import sys
+import cv2
+import numpy as np
+from afvnn_cli.cli.main import cli
+cv2.setNumThreads(2)
+big = np.zeros((2000, 2000, 3), np.uint8)
+for _ in range(3):  # starts OpenCV's thread pool in this (parent) process
+    cv2.resize(cv2.cvtColor(big, cv2.COLOR_BGR2GRAY), (128, 128), interpolation=cv2.INTER_AREA)
+cli(["batch", sys.argv[1], "--labels", sys.argv[2], "--jobs", "2", "--json", sys.argv[3], "-q"])
+"""
+
+
+def test_forked_workers_start_after_the_parent_used_opencvs_thread_pool(folder, tmp_path):
+    # A forked child that resizes an inherited OpenCV pool hangs; the pool is brought to one
+    # thread while the workers start. A hang fails here by the timeout, not by stalling CI.
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    out = tmp_path / "r.json"
+    proc = subprocess.Popen([sys.executable, "-c", _AFTER_OPENCV_POOL, str(folder),
+                             str(tmp_path / "labels.csv"), str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        _, err = proc.communicate(timeout=120)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)  # the hung workers too
+        proc.communicate()
+        pytest.fail("afvnn batch --jobs 2 hung")
+    assert proc.returncode == 0, err
+    doc = json.loads(out.read_text())
+    assert [v["name"] for v in doc["videos"]] == ["approach.avi", "nested/loom.AVI", "still.avi"]
+    assert [v["frames"] for v in doc["videos"]] == [60, 40, 20]

@@ -50,11 +50,19 @@ def test_constant_scene_gives_exactly_zero_response():
         assert np.all(out[key] == 0), key
 
 
-def test_uniform_flicker_does_not_drive_the_correlators():
+# The rounding left of an exact cancellation: float32's ulp (~1e-7 of LMC values
+# up to B_l = 10, squared by Eq. 5, over 1,024 medulla cells); a bar moving down
+# drives the medulla sum to ~1.2.
+_ROUNDING = {"float64": 1e-9, "float32": 1e-3}
+
+
+@pytest.mark.parametrize("precision", _ROUNDING)
+def test_uniform_flicker_does_not_drive_the_correlators(precision):
     # a spatially uniform change reaches every LMC alike, and Eq. (5) is antisymmetric
     frames = [np.full((128, 128), 60 + 150 * ((i // 3) % 2), dtype=np.uint8) for i in range(24)]
-    out = run_model(frames)
-    assert np.abs(out["medulla_sum"]).max() < 1e-9 and not out["alarm"].any()
+    out = run_model(frames, Params(precision=precision))
+    assert np.abs(out["medulla_sum"]).max() < _ROUNDING[precision]
+    assert not out["spike"].any() and not out["alarm"].any()
 
 
 @pytest.mark.parametrize("angle", range(0, 360, 45))
@@ -135,8 +143,8 @@ def test_expansion_option_catches_a_centred_approach_without_new_alarms_on_trans
 @pytest.mark.parametrize("frames", [ground_approach_frames(), looming_frames(n=40, contact=36),
                                     bar_frames(270, n=40)], ids=["ground", "looming", "bar-down"])
 def test_float32_precision_keeps_every_decision(frames):
-    f64 = run_model(frames)
-    f32 = run_model(frames, Params().replace(precision="float32"))
+    f64 = run_model(frames, Params(precision="float64"))
+    f32 = run_model(frames)  # the default
     for key in ("spike", "direction_ok", "spike_ok", "alarm", "direction_block"):
         np.testing.assert_array_equal(f32[key], f64[key], err_msg=key)
     np.testing.assert_allclose(f32["membrane_potential"], f64["membrane_potential"], atol=1e-4)

@@ -147,3 +147,19 @@ def test_pipeline_reads_every_frame_in_order(make_video):
     result = run(_clip(make_video, n=25))
     assert result.table["frame"].tolist() == list(range(25))
     assert not result.partial and not _prefetch_threads()
+
+
+def test_decoding_on_the_callers_thread_gives_the_same_table(make_video):
+    # what a batch worker does (decode_ahead=False) against the decode-ahead default
+    clip = _clip(make_video, n=25)
+    reader_alive: list[bool] = []
+
+    class Spy(AFVNNModel):
+        def step(self, frames: np.ndarray) -> dict[str, np.ndarray]:
+            reader_alive.append(bool(_prefetch_threads()))
+            return super().step(frames)
+
+    ahead, = run_models(clip, [AFVNNModel()])
+    here, = run_models(clip, [Spy()], decode_ahead=False)
+    assert here.table.equals(ahead.table) and len(here.table) == 25
+    assert reader_alive == [False] * 25 and not _prefetch_threads()

@@ -1,7 +1,9 @@
 """The optimised core against the naive cell-by-cell reference (benchmarks/reference.py).
 
 Every record column is compared frame by frame by ``reference.compare``: values
-within 1e-9, 0/1 decisions exactly, the direction block up to exact ties.
+within 1e-9 with ``precision: float64``, 0/1 decisions exactly, the direction block
+up to exact ties. The default ``precision: float32`` must give the same decisions
+with values within float32 rounding.
 """
 
 from __future__ import annotations
@@ -21,12 +23,18 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from benchmarks.reference import ReferenceModel, compare
 
 ROOT = Path(__file__).resolve().parents[1]
-SMALL = Params(width=64, height=64)
+SMALL = Params(width=64, height=64, precision="float64")
+# float32 keeps ~7 significant digits: measured deviations are <= 2e-6. Eq. (8)'s
+# Yhat = (Y - Ybar) / (Y + Ybar), and the threshold built from it (Eq. 9), magnify
+# them where Y_lob ~ -Ybar near rest (4e-3 measured on the ground approach).
+FLOAT32_TOL = 1e-5
+FLOAT32_TOLS = {"relative_change": 1e-2, "threshold": 1e-2}
 
 # Every option that changes the numerics, each in at least one configuration.
 CONFIGS = {
     "default": SMALL,
-    "literal.yaml": load_params(ROOT / "configs" / "literal.yaml").replace(width=64, height=64),
+    "literal.yaml": load_params(ROOT / "configs" / "literal.yaml").replace(
+        width=64, height=64, precision="float64"),
     "literal-shunting-mean-existing": SMALL.replace(shunting="literal", border="mean-existing"),
     "zero-border-rectified-exp1m": SMALL.replace(border="zero", medulla_response="rectified",
                                                  medulla_sigmoid="exp(1-m)"),
@@ -37,8 +45,10 @@ CONFIGS = {
 }
 
 
-def _compare(core_rows: list[dict], ref_rows: list[dict], stream: int = 0) -> None:
-    compare(core_rows, ref_rows, (*AFVNNModel.columns, *AFVNNModel.debug_columns), stream)
+def _compare(core_rows: list[dict], ref_rows: list[dict], stream: int = 0,
+             tol: float = 1e-9, tols: dict[str, float] | None = None) -> None:
+    compare(core_rows, ref_rows, (*AFVNNModel.columns, *AFVNNModel.debug_columns), stream,
+            tol, tols)
 
 
 def _run_both(frames: list[np.ndarray], params: Params) -> tuple[list[dict], list[dict]]:
@@ -62,7 +72,7 @@ def test_looming_frames_match_reference(name):
 
 
 def test_ground_approach_alarms_match_reference():
-    core, ref = _run_both(ground_approach_frames(n=54, contact=50), Params())
+    core, ref = _run_both(ground_approach_frames(n=54, contact=50), Params(precision="float64"))
     assert any(r["alarm"] for r in ref), "the stimulus must exercise the alarm"
     _compare(core, ref)
 
@@ -82,3 +92,13 @@ def test_batched_streams_match_one_reference_each():
     for i, frames in enumerate(streams):
         ref = ReferenceModel(params)
         _compare(rows, [ref.step(f) for f in frames], stream=i)
+
+
+@pytest.mark.parametrize("stimulus", ["random", "looming", "ground"])
+def test_default_float32_core_keeps_the_reference_decisions(stimulus):
+    frames = {"random": lambda: _random(16, 128, seed=5),
+              "looming": lambda: looming_frames(n=40, contact=36),
+              "ground": lambda: ground_approach_frames(n=54, contact=50)}[stimulus]()
+    params = Params()
+    assert params.precision == "float32"
+    _compare(*_run_both(frames, params), tol=FLOAT32_TOL, tols=FLOAT32_TOLS)

@@ -285,12 +285,21 @@ def batch(ctx: click.Context, folder: str, labels_path: str, out_dir: str | None
 
     todo = [t for name, t in tasks.items() if name not in results]
     interrupted = False
-    with batch_progress(progress_enabled(quiet), runnable) as (on_frames, on_video):
+    show = progress_enabled(quiet)
+    frame_progress: list[Callable[[str, int], None] | None] = [None]
+
+    def on_frames(name: str, count: int) -> None:
+        if frame_progress[0] is not None:
+            frame_progress[0](name, count)
+
+    # Local workers start here, before the progress display starts its thread.
+    finished = run_tasks(todo, jobs or os.cpu_count() or 1, on_frames if show else None,
+                         executor, scheduler, dashboard, _announce)
+    with batch_progress(show, runnable) as (frame_progress[0], on_video):
         for done in results.values():
             on_video(done)
         try:
-            for result in run_tasks(todo, jobs or os.cpu_count() or 1, on_frames, executor,
-                                    scheduler, dashboard, _announce):
+            for result in finished:
                 results[result[0].name] = result
                 on_video(result)
                 if json_path:  # what completed so far, for --resume after a crash

@@ -46,11 +46,80 @@ def cartridges(p: np.ndarray, w: np.ndarray, out: np.ndarray | None = None) -> n
     flat = p.reshape(-1, N)
     full = cv2.filter2D(flat, _DEPTH[dtype], w.astype(dtype, copy=False),
                         borderType=cv2.BORDER_REPLICATE)
-    inner = full.reshape(*lead, m, 8, n, 8)[..., 1:7, :, 1:7]
+    inner = block_interiors(full.reshape(*lead, M, N))
     if out is None:
         out = np.empty((*lead, 6 * m, 6 * n), dtype=dtype)
     out.reshape(*lead, m, 6, n, 6)[...] = inner
     return out
+
+
+def block_interiors(full: np.ndarray) -> np.ndarray:
+    """The cartridges of Eq. (2) inside a whole-image 3x3 correlation ``(..., M, N)``.
+
+    Returns a ``(..., M/8, 6, N/8, 6)`` view: the 6x6 interior of every 8x8 block.
+    """
+    *lead, M, N = full.shape
+    return full.reshape(*lead, M // 8, 8, N // 8, 8)[..., 1:7, :, 1:7]
+
+
+class CartridgeChange:
+    """``E = X - f(X)`` (the input of Eq. 3) straight from the gray frames.
+
+    Eq. (1) averages this and the last frame's luminance and Eq. (2) is linear, so
+    ``X(t) - X(t-1) = C[L(t) - L(t-2)] / 2`` with ``C`` the block-interior filter of
+    :func:`cartridges`. Each frame then costs one 3x3 filter of the raw frames, with
+    the luminance scale and the 1/2 folded into the weights, and one difference at
+    the block interiors; the filtered last two frames are kept. Before the first
+    frame the earlier frames equal it, so ``E`` starts at 0. Streams are stacked as
+    rows of one image; as in :func:`cartridges`, no window reaches across them.
+
+    Parameters
+    ----------
+    shape
+        ``(B, M, N)`` of the frame stacks, ``M, N`` multiples of 8.
+    w
+        The 3x3 weights ``w_uv``.
+    gain
+        The luminance per gray level of Eq. (1): 1/255 or 1.
+    dtype
+        float64 or float32.
+    """
+
+    def __init__(self, shape: tuple[int, int, int], w: np.ndarray, gain: float,
+                 dtype: type = np.float64):
+        B, M, N = shape
+        self.dtype = np.dtype(dtype)
+        self._kernel = (np.asarray(w, dtype=np.float64) * (gain / 2.0)).astype(self.dtype)
+        self._gray = np.empty((B * M, N), dtype=self.dtype)
+        self._spare = np.empty((B, M, N), dtype=self.dtype)
+        self._older: np.ndarray | None = None  # C L(t-2)
+        self._last: np.ndarray | None = None  # C L(t-1)
+
+    def reset(self) -> None:
+        """Forget the earlier frames: the next one is treated as the first."""
+        if self._older is not None:
+            self._spare = self._older
+        self._older = self._last = None
+
+    def __call__(self, frames: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """Write ``X(t) - X(t-1)`` for the ``(B, M, N)`` frames into ``out`` ``(B, 6M/8, 6N/8)``.
+
+        ``out`` may be a strided view (such as a padded grid's interior).
+        """
+        np.copyto(self._gray, frames.reshape(self._gray.shape), casting="unsafe")
+        new = self._spare
+        cv2.filter2D(self._gray, _DEPTH[self.dtype], self._kernel,
+                     dst=new.reshape(self._gray.shape), borderType=cv2.BORDER_REPLICATE)
+        if self._older is None or self._last is None:
+            self._older, self._last = new.copy(), new.copy()
+        # A contiguous difference, then one strided copy: a ufunc over three
+        # strided block views costs about three times as much.
+        diff = np.subtract(new, self._older, out=self._older)
+        B, R, S = out.shape
+        np.copyto(np.reshape(out, (B, R // 6, 6, S // 6, 6), copy=False),
+                  block_interiors(diff))
+        self._spare, self._older, self._last = diff, self._last, new
+        return out
 
 
 class NeighbourMean:

@@ -13,10 +13,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from afvnn_cli.core.lamina import NeighbourMean, cartridges
+from afvnn_cli.core.lamina import CartridgeChange, NeighbourMean
 from afvnn_cli.core.lobula import lobula_input
 from afvnn_cli.core.medulla import block_features, correlate_features, medulla_output
-from afvnn_cli.core.retina import luminance, photoreceptors
 from afvnn_cli.core.shunting import shunting_step
 from afvnn_cli.params import Params
 
@@ -49,15 +48,14 @@ class NetworkOutput(NamedTuple):
 class _Buffers:
     """The per-cell state and work arrays of ``B`` streams of ``H x W`` frames."""
 
-    def __init__(self, B: int, H: int, W: int, border: str, dtype: type = np.float64):
+    def __init__(self, B: int, H: int, W: int, params: Params, dtype: type = np.float64):
         R, S = 6 * H // 8, 6 * W // 8
         cells = (R // 3) * (S // 3)
         f = functools.partial(np.empty, dtype=dtype)
-        self.L = f((B, H, W))
-        self.L_prev = f((B, H, W))
-        self.p = f((B, H, W))
-        self.X = f((B, R, S))
-        self.X_prev = f((B, R, S))
+        self.shape = (B, H, W)
+        gain = 1.0 / 255.0 if params.luminance_scale == "unit" else 1.0
+        self.cartridge_change = CartridgeChange((B, H, W), params.w_uv, gain, dtype)
+        border = params.border
         self.neighbour_mean = NeighbourMean((B, R, S), border, dtype)
         # E is kept padded, the layout NeighbourMean filters: (padded, interior view).
         self.E = self._padded()
@@ -88,7 +86,6 @@ class AFVNN:
         self.params = params or Params()
         self.batch = batch
         self._dtype = np.dtype(self.params.precision)
-        self._w = np.asarray(self.params.w_uv, dtype=self._dtype)
         P = self.params
         # Row signs of correlate_features: m (Eq. 5), then m2h and m2v (Eq. 12).
         self._signs = np.array([[P.correlator_sign], [P.direction_sign], [P.direction_sign]],
@@ -112,21 +109,14 @@ class AFVNN:
         """
         P = self.params
         b = self._buffers(frames.shape)
-        # Eq. (1): p = (L + f(L)) / 2, L = g * scale.
-        luminance(frames, P.luminance_scale, out=b.L)
         if self._first:
-            b.L_prev[...] = b.L
-        photoreceptors(b.L, b.L_prev, out=b.p)
-        b.L, b.L_prev = b.L_prev, b.L
-        cartridges(b.p, self._w, out=b.X)  # Eq. (2)
-        if self._first:
-            b.X_prev[...] = b.X
+            b.cartridge_change.reset()
             b.E_prev[0].fill(0.0)
             b.x.fill(0.0)
-        # E = X - f(X); Eq. (3): Y = E - mean of the neighbours' f(E).
+        # Eq. (1), (2): E = X - f(X) of the cartridges, straight from the gray frames.
         E = b.E[1]
-        np.subtract(b.X, b.X_prev, out=E)
-        b.X, b.X_prev = b.X_prev, b.X
+        b.cartridge_change(frames, out=E)
+        # Eq. (3): Y = E - mean of the neighbours' f(E).
         np.subtract(E, b.neighbour_mean(b.E_prev[0]), out=b.Y)
         b.E, b.E_prev = b.E_prev, b.E
         shunting_step(b.x, b.Y, P.A_l, P.B_l, P.dt, P.shunting, out=b.x)  # Eq. (4)
@@ -153,7 +143,7 @@ class AFVNN:
         if len(shape) != 3 or shape[0] != self.batch:
             raise ValueError(f"expected frames of shape ({self.batch}, H, W), got {shape}")
         b = self._buf
-        if b is None or b.L.shape != shape:
-            b = self._buf = _Buffers(*shape, self.params.border, self._dtype)
+        if b is None or b.shape != shape:
+            b = self._buf = _Buffers(*shape, self.params, self._dtype)
             self._first = True
         return b

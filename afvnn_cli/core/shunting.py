@@ -70,22 +70,21 @@ def shunting_step(
 def _bounded_step(
     x: np.ndarray, u: np.ndarray, A: float, B: float, dt: float, out: np.ndarray | None
 ) -> np.ndarray:
-    """The bounded form in few passes, with the same roundings as the general formula.
+    """The bounded form as ``s + (x - s) e^{-r dt}``, ``s = B u / r`` its fixed point.
 
-    With ``A >= 1e-9`` the rate ``r = A + |u|`` is never small, so no small-rate
-    branch and no lower clip are needed. Working with ``t = -A - |u| = -r``
-    (negation is exact, so ``-min(r dt, 700) = max(t dt, -700)`` and
-    ``g / r = -(g / t)`` with ``g = expm1(-r dt)``), the new state
-    ``x decay + B u (-g / r)`` is ``x decay + (B u)(g / t)``, bit for bit.
+    The general formula ``x e^{-r dt} + B u (1 - e^{-r dt}) / r`` rearranged so that
+    it needs no ``expm1`` (the slowest pass): with ``A >= 1e-9`` the rate
+    ``r = A + |u|`` is never small, so ``s`` is finite, and a large ``r dt`` only
+    lets ``e^{-r dt}`` underflow to 0, leaving ``s``.
     """
-    t = np.abs(u)
-    np.subtract(-A, t, out=t)  # t = -r
-    rd = np.multiply(t, dt) if dt != 1.0 else np.empty_like(t)
-    np.maximum(t if dt == 1.0 else rd, -_MAX_RATE_DT, out=rd)  # -min(r dt, 700)
-    g = np.expm1(rd)
-    decay = np.exp(rd, out=rd)
-    np.divide(g, t, out=g)
-    bu = np.multiply(u, B, out=t)
-    np.multiply(bu, g, out=g)
-    out = np.multiply(x, decay, out=out)
-    return np.add(out, g, out=out)
+    r = np.abs(u)
+    r += A
+    s = np.divide(u, r)
+    if B != 1.0:
+        s *= B
+    r *= -dt
+    decay = np.exp(r, out=r)
+    out = np.subtract(x, s, out=out)
+    out *= decay
+    out += s
+    return out
