@@ -13,9 +13,8 @@ import struct
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import pandas as pd
 from mcap.decoder import DecoderFactory
 from mcap.exceptions import McapError
 from mcap.reader import McapReader, make_reader
@@ -24,6 +23,9 @@ from mcap.well_known import MessageEncoding
 
 from afvnn_cli.errors import AfvnnError
 from afvnn_cli.writers.mcap_writer import METADATA_NAME, SIGNALS_TOPIC
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 
 class McapReadError(AfvnnError):
@@ -122,6 +124,8 @@ def read_mcap(path: str | os.PathLike[str], debug: bool = False) -> pd.DataFrame
         if debug:
             columns += json.loads(raw["debug_columns"])
         rows = [m.decoded_message for m in reader.iter_decoded_messages(topics=[SIGNALS_TOPIC])]
+    import pandas as pd  # here, not at start-up: see RunResult.table
+
     table = pd.DataFrame.from_records(rows, columns=columns)
     # A column of nulls only would stay ``object``; nulls are missing floats.
     for c in table.columns:

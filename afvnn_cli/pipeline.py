@@ -7,14 +7,14 @@ LGMD baseline side by side.
 
 from __future__ import annotations
 
+import functools
 import os
 import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 
 from afvnn_cli.errors import OutputError, ParamError, VideoTruncatedError
 from afvnn_cli.interrupt import between_frames
@@ -25,6 +25,9 @@ from afvnn_cli.version import __version__
 from afvnn_cli.video import Frame, VideoSource, prefetch
 from afvnn_cli.writers.base import RunInfo, Sink
 
+if TYPE_CHECKING:
+    import pandas as pd
+
 Progress = Callable[[int, "int | None"], None]
 
 
@@ -32,13 +35,15 @@ Progress = Callable[[int, "int | None"], None]
 class RunResult:
     """What a run produced.
 
-    ``table`` holds one row per processed frame with the CSV columns and the
-    model's debug columns. ``partial`` is true when the run stopped early
+    ``rows`` holds one tuple per processed frame, in the order of ``columns``
+    (the CSV columns, then the model's debug columns); :attr:`table` is the same
+    as a DataFrame. ``partial`` is true when the run stopped early
     (``interrupted`` by Ctrl-C, or ``error`` set by a damaged video).
     """
 
     info: RunInfo
-    table: pd.DataFrame
+    columns: tuple[str, ...]
+    rows: list[tuple[Any, ...]]
     seconds: float
     partial: bool = False
     interrupted: bool = False
@@ -47,7 +52,19 @@ class RunResult:
 
     @property
     def frames(self) -> int:
-        return len(self.table)
+        return len(self.rows)
+
+    @functools.cached_property
+    def table(self) -> pd.DataFrame:
+        """One row per processed frame; built on first use.
+
+        pandas is imported here rather than at start-up: a command, or a batch
+        worker, that never asks for the table is spared its ~0.25 s import.
+        """
+        import pandas as pd
+
+        return pd.DataFrame.from_records(self.rows, columns=list(self.columns),
+                                         nrows=len(self.rows))
 
 
 def _columns(model: Any) -> tuple[str, ...]:
@@ -124,15 +141,18 @@ def run_frames_multi(
     seconds = time.perf_counter() - start
     results = []
     for info, ks, store in zip(infos, keys, stores, strict=True):
-        table = pd.DataFrame.from_records(store, columns=list(ks), nrows=len(store))
+        alarm = ks.index("alarm") if "alarm" in ks else None
+        flags = (np.array([row[alarm] for row in store], dtype=np.int64)
+                 if alarm is not None else None)
         results.append(RunResult(
             info=info,
-            table=table,
+            columns=ks,
+            rows=store,
             seconds=seconds,
             partial=partial,
             interrupted=interrupted,
             error=error,
-            regions=regions_from_flags(table["alarm"].to_numpy()) if "alarm" in table else [],
+            regions=regions_from_flags(flags) if flags is not None else [],
         ))
     return results
 

@@ -5,15 +5,16 @@
 Measures, each as the median over repeats (the competing variants interleaved,
 so that load from other processes hits them alike):
 
-1. core frames/s of AFVNN and LGMD on 128x128 frames in memory (random, looming);
-2. the core against the naive reference (benchmarks/reference.py): same
-   outputs within 1e-9, and the speed-up;
+1. core frames/s of AFVNN (default float32, and float64) and LGMD on 128x128
+   frames in memory (random, looming), by wall clock and by CPU time;
+2. the core against the naive reference (benchmarks/reference.py): float64
+   within 1e-9, float32 with the same decisions, and the speed-ups;
 3. ``afvnn detect`` end to end (in-process ``pipeline.run`` with a CSV sink,
    the same with decode-ahead off, and the CLI in a subprocess) on a 640x480
    video, against bare OpenCV decode + gray + INTER_AREA resize of that file;
 4. ``afvnn batch`` over 8 videos, ``--jobs 1`` against ``--jobs 2``;
 5. peak RSS of a detect run on a short and a 10x longer video;
-6. the batched core, B = 16 streams, against one stream.
+6. the batched core, B = 16 streams, against one stream, per precision.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import argparse
 import json
 import os
 import platform
+import resource
 import statistics
 import subprocess
 import sys
@@ -109,47 +111,55 @@ def looming(n: int) -> list[np.ndarray]:
     return list(frames)
 
 
+F64 = Params(precision="float64")
+
+
 def core_fps(n: int, repeats: int) -> dict[str, float]:
+    """AFVNN (default float32, and float64) and LGMD, one stream, frames in memory."""
     inputs = {"random": random_frames(n), "looming": looming(n)}
-    variants = {f"{model}/{kind}": _feed(model, [f[None] for f in frames])
-                for model in ("afvnn", "lgmd") for kind, frames in inputs.items()}
-    f32 = Params().replace(precision="float32")
-    variants.update({f"afvnn float32/{kind}": _feed("afvnn", [f[None] for f in frames],
-                                                      params=f32)
-                     for kind, frames in inputs.items()})
+    variants = {}
+    for label, model, params in (("afvnn", "afvnn", None), ("afvnn float64", "afvnn", F64),
+                                 ("lgmd", "lgmd", None)):
+        for kind, frames in inputs.items():
+            variants[f"{label}/{kind}"] = _feed(model, [f[None] for f in frames], params=params)
     wall = interleaved(variants, repeats)
     cpu = interleaved(variants, repeats, time.process_time)
     return {**{key: n / t for key, t in wall.items()},
             **{f"{key} (CPU time)": n / t for key, t in cpu.items()}}
 
 
-def batched_core(n: int, repeats: int, batch: int = 16) -> dict[str, float]:
+def batched_core(n: int, repeats: int, batch: int = 16) -> dict[str, Any]:
+    """Per-stream frames/s of B streams in one step against one stream, per precision."""
     rng = np.random.default_rng(1)
     stacks = list(rng.integers(0, 256, (n, batch, SIDE, SIDE), dtype=np.uint8))
     singles = [s[:1] for s in stacks]
-    f32 = Params().replace(precision="float32")
-    t = interleaved({"single": _feed("afvnn", singles),
-                     "batched": _feed("afvnn", stacks, batch),
-                     "batched_f32": _feed("afvnn", stacks, batch, f32)}, repeats)
-    single, per_stream = n / t["single"], n * batch / t["batched"]
-    return {"batch": batch, "single_fps": single, "batched_fps_per_stream": per_stream,
-            "per_frame_cost_ratio": per_stream / single,
-            "batched_float32_fps_per_stream": n * batch / t["batched_f32"],
-            "per_frame_cost_ratio_float32": n * batch / t["batched_f32"] / single}
+    out: dict[str, Any] = {"batch": batch}
+    for label, params in (("float32", None), ("float64", F64)):
+        t = interleaved({"single": _feed("afvnn", singles, 1, params),
+                         "batched": _feed("afvnn", stacks, batch, params)}, repeats)
+        single, per_stream = n / t["single"], n * batch / t["batched"]
+        out[label] = {"single_fps": single, "batched_fps_per_stream": per_stream,
+                      "per_frame_cost_ratio": per_stream / single}
+    return out
 
 
-def reference_ratio(n: int, repeats: int) -> dict[str, float]:
+def reference_ratio(n: int, repeats: int) -> dict[str, Any]:
+    """The naive reference against the core: float64 within 1e-9, float32 decisions equal."""
     frames = looming(n)
-    ref = ReferenceModel()
+    ref = ReferenceModel(F64)
     start = time.perf_counter()
     ref_rows = [ref.step(f) for f in frames]
     ref_s = time.perf_counter() - start
-    core = AFVNNModel()
-    core_rows = [core.step(f[None]) for f in frames]
-    worst = compare(core_rows, ref_rows, (*AFVNNModel.columns, *AFVNNModel.debug_columns))
-    core_s = interleaved({"core": _feed("afvnn", [f[None] for f in frames])}, repeats)["core"]
-    return {"frames": n, "reference_fps": n / ref_s, "core_fps": n / core_s,
-            "speedup": ref_s / core_s, "max_relative_deviation": worst}
+    columns = (*AFVNNModel.columns, *AFVNNModel.debug_columns)
+    out: dict[str, Any] = {"frames": n, "reference_fps": n / ref_s}
+    for label, params, tol in (("float64", F64, 1e-9), ("float32", None, 1e-2)):
+        core = AFVNNModel(params)
+        worst = compare([core.step(f[None]) for f in frames], ref_rows, columns, tol=tol)
+        core_s = interleaved({"core": _feed("afvnn", [f[None] for f in frames], params=params)},
+                             repeats)["core"]
+        out[label] = {"core_fps": n / core_s, "speedup": ref_s / core_s,
+                      "max_relative_deviation": worst}
+    return out
 
 
 def write_video(path: Path, frames: Iterable[np.ndarray], size: tuple[int, int],
@@ -203,10 +213,12 @@ def pipeline_ratio(video: Path, tmp: Path, repeats: int) -> dict[str, float]:
                      "pipeline_no_prefetch": no_prefetch, "cli": cli,
                      "cli_import_only": cli_startup}, repeats)
     frames = decode_only(video)
-    # How many cores the decode alone keeps busy: the headroom left for the model.
-    cpu = interleaved({"decode_only": lambda: decode_only(video)}, repeats, time.process_time)
+    # How many cores each keeps busy: what the decode alone leaves for the model.
+    cpu = interleaved({"decode_only": lambda: decode_only(video), "pipeline": in_process},
+                      repeats, time.process_time)
     return {"frames": frames, **{f"{k}_s": v for k, v in t.items()},
             "decode_only_cores": cpu["decode_only"] / t["decode_only"],
+            "decode_only_cpu_s": cpu["decode_only"], "pipeline_cpu_s": cpu["pipeline"],
             "decode_fps": frames / t["decode_only"], "pipeline_fps": frames / t["pipeline"],
             "ratio_pipeline": t["pipeline"] / t["decode_only"],
             "ratio_pipeline_no_prefetch": t["pipeline_no_prefetch"] / t["decode_only"],
@@ -223,14 +235,28 @@ def batch_scaling(tmp: Path, frames: int, repeats: int) -> dict[str, float]:
         labels[f"{name}.mp4"] = regions
     write_labels(folder / "labels.csv", labels)
 
+    cpu: dict[str, list[float]] = {"jobs1": [], "jobs2": []}
+
     def jobs(n: int) -> Callable[[], None]:
-        return lambda: subprocess.run(
-            ["afvnn", "batch", str(folder), "--labels", str(folder / "labels.csv"),
-             "--jobs", str(n)], check=True, capture_output=True)
+        def go() -> None:
+            before = _children_cpu()
+            subprocess.run(["afvnn", "batch", str(folder), "--labels",
+                            str(folder / "labels.csv"), "--jobs", str(n)],
+                           check=True, capture_output=True)
+            cpu[f"jobs{n}"].append(_children_cpu() - before)
+        return go
 
     t = interleaved({"jobs1": jobs(1), "jobs2": jobs(2)}, repeats)
+    # Cores kept busy: CPU seconds of the command and its workers over its wall time.
     return {"videos": len(BATCH_SCENARIOS), "frames_each": frames, "jobs1_s": t["jobs1"],
-            "jobs2_s": t["jobs2"], "speedup": t["jobs1"] / t["jobs2"]}
+            "jobs2_s": t["jobs2"], "speedup": t["jobs1"] / t["jobs2"],
+            "jobs1_cores": statistics.median(cpu["jobs1"]) / t["jobs1"],
+            "jobs2_cores": statistics.median(cpu["jobs2"]) / t["jobs2"]}
+
+
+def _children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
 
 
 _PEAK_RSS = """
@@ -259,35 +285,38 @@ def peak_memory(short: Path, long: Path, tmp: Path) -> dict[str, float]:
 def markdown(res: dict[str, Any]) -> str:
     m, c, r, p = res["machine"], res["core_fps"], res["reference"], res["pipeline"]
     b, mem, bc = res["batch"], res["memory"], res["batched_core"]
+    rows = [
+        *(f"| core {k} (128x128, frames/s) | {v:,.0f} |" for k, v in c.items()),
+        *(f"| reference / core {label} ({r['frames']} looming frames) | reference "
+          f"{r['reference_fps']:.1f} f/s, core {r[label]['core_fps']:,.0f} f/s: "
+          f"**{r[label]['speedup']:,.0f}x**; max relative deviation "
+          f"{r[label]['max_relative_deviation']:.1e} |" for label in ("float64", "float32")),
+        f"| decode only ({p['frames']} frames 640x480) | {p['decode_only_s']:.3f} s "
+        f"({p['decode_fps']:.0f} f/s), {p['decode_only_cpu_s']:.3f} CPU s: "
+        f"{p['decode_only_cores']:.2f} cores busy |",
+        f"| pipeline.run + CSV | {p['pipeline_s']:.3f} s, {p['pipeline_cpu_s']:.3f} CPU s: "
+        f"**{p['ratio_pipeline']:.2f}x** decode-only |",
+        f"| same, decode-ahead off | {p['pipeline_no_prefetch_s']:.3f} s: "
+        f"{p['ratio_pipeline_no_prefetch']:.2f}x |",
+        f"| `afvnn detect` subprocess | {p['cli_s']:.2f} s: {p['ratio_cli']:.2f}x (of which "
+        f"interpreter + imports {p['cli_import_only_s']:.2f} s) |",
+        f"| batch, {b['videos']} videos x {b['frames_each']} frames, --jobs 1 / --jobs 2 | "
+        f"{b['jobs1_s']:.2f} s / {b['jobs2_s']:.2f} s: **{b['speedup']:.2f}x** "
+        f"(cores busy {b['jobs1_cores']:.2f} / {b['jobs2_cores']:.2f}) |",
+        f"| peak RSS, {mem['short_frames']} / {mem['long_frames']} frames | "
+        f"{mem['short_peak_rss_mib']:.0f} / {mem['long_peak_rss_mib']:.0f} MiB "
+        f"(+{mem['growth_mib']:.1f}) |",
+        *(f"| batched core {label}, B = {bc['batch']}, per stream / single | "
+          f"{bc[label]['batched_fps_per_stream']:,.0f} / {bc[label]['single_fps']:,.0f} f/s: "
+          f"**{bc[label]['per_frame_cost_ratio']:.2f}x** |" for label in ("float32", "float64")),
+    ]
     return "\n".join([
         f"Machine: {m['cores']} cores, {m['cpu']}, Python {m['python']}, NumPy {m['numpy']}, "
         f"OpenCV {m['opencv']}; load average at start {m['load_average_at_start'][0]:.1f}.",
         "",
         "| figure | value |",
         "|---|---|",
-        *(f"| core {k} (128x128, frames/s) | {v:,.0f} |" for k, v in c.items()),
-        f"| reference / core ({r['frames']} looming frames) | reference {r['reference_fps']:.1f}"
-        f" f/s, core {r['core_fps']:,.0f} f/s: **{r['speedup']:,.0f}x**; max relative "
-        f"deviation {r['max_relative_deviation']:.1e} |",
-        f"| decode only ({p['frames']} frames 640x480) | {p['decode_only_s']:.2f} s "
-        f"({p['decode_fps']:.0f} f/s), keeping {p['decode_only_cores']:.2f} cores busy |",
-        f"| pipeline.run + CSV | {p['pipeline_s']:.2f} s: **{p['ratio_pipeline']:.2f}x** "
-        "decode-only |",
-        f"| same, decode-ahead off | {p['pipeline_no_prefetch_s']:.2f} s: "
-        f"{p['ratio_pipeline_no_prefetch']:.2f}x |",
-        f"| `afvnn detect` subprocess | {p['cli_s']:.2f} s: {p['ratio_cli']:.2f}x (of which "
-        f"interpreter + imports {p['cli_import_only_s']:.2f} s) |",
-        f"| batch, {b['videos']} videos x {b['frames_each']} frames, --jobs 1 / --jobs 2 | "
-        f"{b['jobs1_s']:.1f} s / {b['jobs2_s']:.1f} s: **{b['speedup']:.2f}x** |",
-        f"| peak RSS, {mem['short_frames']} / {mem['long_frames']} frames | "
-        f"{mem['short_peak_rss_mib']:.0f} / {mem['long_peak_rss_mib']:.0f} MiB "
-        f"(+{mem['growth_mib']:.1f}) |",
-        f"| batched core, B = {bc['batch']}, per stream / single | "
-        f"{bc['batched_fps_per_stream']:,.0f} / {bc['single_fps']:,.0f} f/s: "
-        f"**{bc['per_frame_cost_ratio']:.2f}x** |",
-        f"| batched core float32, B = {bc['batch']}, per stream / single float64 | "
-        f"{bc['batched_float32_fps_per_stream']:,.0f} / {bc['single_fps']:,.0f} f/s: "
-        f"**{bc['per_frame_cost_ratio_float32']:.2f}x** |",
+        *rows,
     ])
 
 

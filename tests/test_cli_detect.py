@@ -167,3 +167,24 @@ def test_retina_size_is_configurable(approach, tmp_path):
     assert len(df) == 60 and df.membrane_potential.abs().max() > 0
     bad = CliRunner().invoke(cli, ["detect", str(approach), "--set", "width=100"])
     assert bad.exit_code == 2 and "multiple of 32" in bad.output
+
+
+_DETECT_WITHOUT_PANDAS = """
+import sys
+from afvnn_cli.cli.main import cli
+try:
+    cli(["detect", sys.argv[1], "--csv", sys.argv[2], "-q"])
+except SystemExit as exc:
+    assert not exc.code, exc.code
+print("pandas" in sys.modules)
+"""
+
+
+def test_detect_never_imports_pandas(approach, tmp_path):
+    # pandas is ~0.25 s of start-up; only the DataFrame API (RunResult.table) needs it
+    out = tmp_path / "o.csv"
+    proc = subprocess.run([sys.executable, "-c", _DETECT_WITHOUT_PANDAS, str(approach), str(out)],
+                          capture_output=True, text=True, check=True)
+    assert proc.stdout.strip() == "False"
+    table = pd.read_csv(out)
+    assert len(table) == 60 and table["alarm"].any()

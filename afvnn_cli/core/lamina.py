@@ -67,11 +67,11 @@ class CartridgeChange:
 
     Eq. (1) averages this and the last frame's luminance and Eq. (2) is linear, so
     ``X(t) - X(t-1) = C[L(t) - L(t-2)] / 2`` with ``C`` the block-interior filter of
-    :func:`cartridges`. Each frame then costs one 3x3 filter of the raw frames, with
-    the luminance scale and the 1/2 folded into the weights, and one difference at
-    the block interiors; the filtered last two frames are kept. Before the first
-    frame the earlier frames equal it, so ``E`` starts at 0. Streams are stacked as
-    rows of one image; as in :func:`cartridges`, no window reaches across them.
+    :func:`cartridges`. Each frame then costs one difference of raw frames (exact
+    for 8-bit frames), one 3x3 filter with the luminance scale and the 1/2 folded
+    into the weights, and one copy of the block interiors. Before the first frame
+    the earlier frames equal it, so ``E`` starts at 0. Streams are stacked as rows
+    of one image; as in :func:`cartridges`, no window reaches across them.
 
     Parameters
     ----------
@@ -89,16 +89,15 @@ class CartridgeChange:
                  dtype: type = np.float64):
         B, M, N = shape
         self.dtype = np.dtype(dtype)
+        self._rows = (B * M, N)
         self._kernel = (np.asarray(w, dtype=np.float64) * (gain / 2.0)).astype(self.dtype)
-        self._gray = np.empty((B * M, N), dtype=self.dtype)
-        self._spare = np.empty((B, M, N), dtype=self.dtype)
-        self._older: np.ndarray | None = None  # C L(t-2)
-        self._last: np.ndarray | None = None  # C L(t-1)
+        self._diff = np.empty(self._rows, dtype=self.dtype)
+        self._full = np.empty((B, M, N), dtype=self.dtype)
+        self._older: np.ndarray | None = None  # the frames at t-2
+        self._last: np.ndarray | None = None  # the frames at t-1
 
     def reset(self) -> None:
         """Forget the earlier frames: the next one is treated as the first."""
-        if self._older is not None:
-            self._spare = self._older
         self._older = self._last = None
 
     def __call__(self, frames: np.ndarray, out: np.ndarray) -> np.ndarray:
@@ -106,19 +105,18 @@ class CartridgeChange:
 
         ``out`` may be a strided view (such as a padded grid's interior).
         """
-        np.copyto(self._gray, frames.reshape(self._gray.shape), casting="unsafe")
-        new = self._spare
-        cv2.filter2D(self._gray, _DEPTH[self.dtype], self._kernel,
-                     dst=new.reshape(self._gray.shape), borderType=cv2.BORDER_REPLICATE)
+        g = frames.reshape(self._rows)
+        g = g.copy() if g.dtype == np.uint8 else g.astype(self.dtype)  # kept for t+2
         if self._older is None or self._last is None:
-            self._older, self._last = new.copy(), new.copy()
-        # A contiguous difference, then one strided copy: a ufunc over three
-        # strided block views costs about three times as much.
-        diff = np.subtract(new, self._older, out=self._older)
+            self._older = self._last = g
+        depth = _DEPTH[self.dtype]
+        cv2.subtract(g, self._older, dst=self._diff, dtype=depth)
+        cv2.filter2D(self._diff, depth, self._kernel, dst=self._full.reshape(self._rows),
+                     borderType=cv2.BORDER_REPLICATE)
         B, R, S = out.shape
         np.copyto(np.reshape(out, (B, R // 6, 6, S // 6, 6), copy=False),
-                  block_interiors(diff))
-        self._spare, self._older, self._last = diff, self._last, new
+                  block_interiors(self._full))
+        self._older, self._last = self._last, g
         return out
 
 

@@ -77,13 +77,13 @@ def _bounded_step(
     ``r = A + |u|`` is never small, so ``s`` is finite, and a large ``r dt`` only
     lets ``e^{-r dt}`` underflow to 0, leaving ``s``.
     """
-    r = np.abs(u)
-    r += A
-    s = np.divide(u, r)
-    if B != 1.0:
-        s *= B
-    r *= -dt
-    decay = np.exp(r, out=r)
+    t = np.abs(u)
+    np.subtract(-A, t, out=t)  # t = -r: the sign folds into B below and into exp's argument
+    s = np.divide(u, t)
+    s *= -B
+    if dt != 1.0:
+        t *= dt
+    decay = np.exp(t, out=t)
     out = np.subtract(x, s, out=out)
     out *= decay
     out += s
