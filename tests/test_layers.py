@@ -16,7 +16,7 @@ from afvnn_cli.avcdm.spiking import (
     spikes,
     threshold,
 )
-from afvnn_cli.core.lamina import cartridges, excitatory_flow, neighbour_mean
+from afvnn_cli.core.lamina import CartridgeChange, cartridges, excitatory_flow, neighbour_mean
 from afvnn_cli.core.lobula import lobula_input
 from afvnn_cli.core.medulla import correlation, direction_potentials, medulla_output
 from afvnn_cli.core.retina import luminance, photoreceptors
@@ -43,6 +43,25 @@ def test_cartridges_take_valid_3x3_means_inside_each_8x8_block():
         assert X[6 * i + k, 6 * j + l] == pytest.approx(p[r:r + 3, c:c + 3].mean())
     # the 3x3 mean of a linear ramp is its centre value
     assert X[0, 0] == p[1, 1]
+
+
+@pytest.mark.parametrize("w", [UNIFORM, np.outer([1.0, 2.0, -1.0], [0.5, 0.0, 3.0]),
+                               np.arange(9.0).reshape(3, 3) ** 2],
+                         ids=["box", "rank-1 asymmetric", "general"])
+@pytest.mark.parametrize("scale", ["unit", "8bit"])
+def test_cartridge_change_equals_eq1_then_eq2_then_the_difference(w, scale):
+    # E = X(t) - X(t-1) straight from the frames (linearity) against Eq. (1), (2) in turn;
+    # the rank-1 kernels take the separable filter, so an orientation slip shows here
+    rng = np.random.default_rng(4)
+    frames = [rng.integers(0, 256, (2, 32, 40), dtype=np.uint8) for _ in range(5)]
+    change = CartridgeChange((2, 32, 40), w, 1 / 255 if scale == "unit" else 1.0)
+    out = np.empty((2, 24, 30))
+    L = [luminance(f, scale) for f in frames]
+    X_prev = cartridges(L[0], w)
+    for t, f in enumerate(frames):
+        X = cartridges(photoreceptors(L[t], L[max(t - 1, 0)]), w)
+        np.testing.assert_allclose(change(f, out), X - X_prev, rtol=0, atol=1e-12 * np.abs(X).max())
+        X_prev = X
 
 
 def test_cartridges_weights_are_not_flipped():

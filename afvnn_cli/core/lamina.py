@@ -62,6 +62,18 @@ def block_interiors(full: np.ndarray) -> np.ndarray:
     return full.reshape(*lead, M // 8, 8, N // 8, 8)[..., 1:7, :, 1:7]
 
 
+def _separate(kernel: np.ndarray, dtype: np.dtype) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(kx, ky)`` with ``kernel = outer(ky, kx)`` when the 3x3 kernel has rank 1, else None.
+
+    Two 3-tap passes cost less than one 9-tap pass (a third less in float64).
+    """
+    u, sv, vt = np.linalg.svd(kernel)
+    if sv[0] == 0.0 or sv[1] > 1e-12 * sv[0]:
+        return None
+    root = np.sqrt(sv[0])
+    return (vt[0] * root).astype(dtype), (u[:, 0] * root).astype(dtype)
+
+
 class CartridgeChange:
     """``E = X - f(X)`` (the input of Eq. 3) straight from the gray frames.
 
@@ -90,7 +102,9 @@ class CartridgeChange:
         B, M, N = shape
         self.dtype = np.dtype(dtype)
         self._rows = (B * M, N)
-        self._kernel = (np.asarray(w, dtype=np.float64) * (gain / 2.0)).astype(self.dtype)
+        kernel = np.asarray(w, dtype=np.float64) * (gain / 2.0)
+        self._kernel = kernel.astype(self.dtype)
+        self._separable = _separate(kernel, self.dtype)
         self._diff = np.empty(self._rows, dtype=self.dtype)
         self._full = np.empty((B, M, N), dtype=self.dtype)
         self._older: np.ndarray | None = None  # the frames at t-2
@@ -111,8 +125,13 @@ class CartridgeChange:
             self._older = self._last = g
         depth = _DEPTH[self.dtype]
         cv2.subtract(g, self._older, dst=self._diff, dtype=depth)
-        cv2.filter2D(self._diff, depth, self._kernel, dst=self._full.reshape(self._rows),
-                     borderType=cv2.BORDER_REPLICATE)
+        full = self._full.reshape(self._rows)
+        if self._separable is not None:  # the default box of w_uv = 1/9: rows, then columns
+            kx, ky = self._separable
+            cv2.sepFilter2D(self._diff, depth, kx, ky, dst=full, borderType=cv2.BORDER_REPLICATE)
+        else:
+            cv2.filter2D(self._diff, depth, self._kernel, dst=full,
+                         borderType=cv2.BORDER_REPLICATE)
         B, R, S = out.shape
         np.copyto(np.reshape(out, (B, R // 6, 6, S // 6, 6), copy=False),
                   block_interiors(self._full))
