@@ -98,19 +98,23 @@ def run_frames_multi(
 
     Same sink contract as :func:`run_frames`. A Ctrl-C or a damaged video stops
     all models at the same frame, so every table has the same rows. ``seconds``
-    of each result is the wall-clock time of the shared pass.
+    of each result is the wall-clock time of the shared pass over the frames
+    (decoding, models, per-frame writes), without opening and finishing the
+    outputs: a plot renders when it closes, in about half a second whatever the
+    video's length, and would make a short clip look slow.
     """
     keys = [(*info.columns, *info.debug_columns) for info in infos]
     # One tuple per frame, in ``keys`` order; the table is built once at the end.
     stores: list[list[tuple[Any, ...]]] = [[] for _ in keys]
     interrupted, error = False, None
-    start = time.perf_counter()
+    start = seconds = 0.0
     opened: list[list[Sink]] = [[] for _ in models]
     try:
         for info, sinks, mine in zip(infos, sinks_per_model, opened, strict=True):
             for sink in sinks:
                 sink.open(info)
                 mine.append(sink)
+        start = time.perf_counter()
         try:
             lanes = list(zip(models, keys, stores, opened, strict=True))
             for frame in between_frames(frames):
@@ -129,6 +133,7 @@ def run_frames_multi(
             interrupted = True
         except VideoTruncatedError as exc:
             error = str(exc)
+        seconds = time.perf_counter() - start
         partial = interrupted or error is not None
         for sink in (s for mine in opened for s in mine):
             sink.close(partial=partial)
@@ -138,7 +143,6 @@ def run_frames_multi(
         if isinstance(exc, OSError):
             raise OutputError(f"cannot write output: {exc.strerror or exc}") from None
         raise
-    seconds = time.perf_counter() - start
     results = []
     for info, ks, store in zip(infos, keys, stores, strict=True):
         alarm = ks.index("alarm") if "alarm" in ks else None
