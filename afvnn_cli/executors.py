@@ -105,7 +105,7 @@ def run_local(tasks: Sequence[VideoTask], jobs: int, progress: Progress | None =
     except BaseException:
         pool.shutdown(wait=False, cancel_futures=True)
         raise
-    return _collect(pool, owner, q, progress)
+    return _PoolResults(pool, _collect(pool, owner, q, progress))
 
 
 def _run_here(tasks: Sequence[VideoTask], progress: Progress | None) -> Results:
@@ -115,6 +115,26 @@ def _run_here(tasks: Sequence[VideoTask], progress: Progress | None) -> Results:
         if any(r.interrupted for r in res):  # an unfinished video is not a result
             raise KeyboardInterrupt
         yield res
+
+
+class _PoolResults(Iterator[list[VideoResult]]):
+    """The results of a started pool; ``close()`` before the first ``next`` still stops it.
+
+    (A generator that never started ignores ``close()``, and the pool's exit handler
+    would then run every queued video before the interpreter exits.)
+    """
+
+    def __init__(self, pool: ProcessPoolExecutor, results: Results):
+        self._pool, self._results = pool, results
+
+    def __next__(self) -> list[VideoResult]:
+        return next(self._results)
+
+    def close(self) -> None:
+        self._pool.shutdown(wait=False, cancel_futures=True)
+        close = getattr(self._results, "close", None)
+        if close is not None:
+            close()
 
 
 def _collect(pool: ProcessPoolExecutor, owner: dict[Future[list[VideoResult]], VideoTask],

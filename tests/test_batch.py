@@ -288,3 +288,28 @@ def test_forked_workers_start_after_the_parent_used_opencvs_thread_pool(folder, 
     doc = json.loads(out.read_text())
     assert [v["name"] for v in doc["videos"]] == ["approach.avi", "nested/loom.AVI", "still.avi"]
     assert [v["frames"] for v in doc["videos"]] == [60, 40, 20]
+
+
+def test_closing_a_started_pool_before_reading_cancels_the_queued_videos(tmp_path):
+    # the local pool starts eagerly (forked workers must start before the caller's threads),
+    # so closing its results before the first next must stop it, not leave it to run all
+    import multiprocessing
+    import time
+
+    from afvnn_cli.batch import VideoTask
+    from afvnn_cli.executors import run_local
+    from afvnn_cli.params import Params
+
+    tasks = []
+    for i in range(8):
+        video = write_video(tmp_path / f"v{i}.avi", looming_frames(120))
+        tasks.append(VideoTask(f"v{i}.avi", str(video), Params(), str(tmp_path / f"v{i}"),
+                               ("csv",)))
+    results = run_local(tasks, jobs=2)
+    results.close()
+    deadline = time.monotonic() + 60
+    while multiprocessing.active_children() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not multiprocessing.active_children()
+    written = sorted(tmp_path.glob("v*.csv"))
+    assert len(written) < len(tasks)  # those already handed to a worker may finish

@@ -7,7 +7,7 @@ import shlex
 import sys
 import time
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import closing, contextmanager
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
@@ -295,7 +295,7 @@ def batch(ctx: click.Context, folder: str, labels_path: str, out_dir: str | None
     # Local workers start here, before the progress display starts its thread.
     finished = run_tasks(todo, jobs or os.cpu_count() or 1, on_frames if show else None,
                          executor, scheduler, dashboard, _announce)
-    with batch_progress(show, runnable) as (frame_progress[0], on_video):
+    with closing(finished), batch_progress(show, runnable) as (frame_progress[0], on_video):
         for done in results.values():
             on_video(done)
         try:
