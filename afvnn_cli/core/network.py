@@ -2,8 +2,10 @@
 
 Speed (docs/performance.md): every per-cell array is allocated once per stream
 shape and updated in place; the 3x3 stages are OpenCV filters over the whole
-``(B, H, W)`` stack; the medulla keeps last frame's block features
-(:func:`~afvnn_cli.core.medulla.block_features`) rather than last frame's LMCs.
+``(B, H, W)`` stack; Eq. (1) and (2) run as one filter of the frames' difference
+(:class:`~afvnn_cli.core.lamina.CartridgeChange`, by linearity); the medulla keeps
+last frame's block features (:func:`~afvnn_cli.core.medulla.block_features`)
+rather than last frame's LMCs.
 """
 
 from __future__ import annotations

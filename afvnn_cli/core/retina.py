@@ -1,4 +1,9 @@
-"""Retina: Eq. (1)."""
+"""Retina: Eq. (1).
+
+The stepper (:class:`~afvnn_cli.core.network.AFVNN`) does not call these: it takes
+Eq. (1) and (2) together, by linearity, in :class:`~afvnn_cli.core.lamina.CartridgeChange`.
+They are the equation as written, for the Python API and as the tests' reading of it.
+"""
 
 from __future__ import annotations
 
