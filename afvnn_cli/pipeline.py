@@ -223,14 +223,18 @@ def run_models(
         )
         for m in models
     ]
-    # Decode on a reader thread, overlapping the models; closing joins it.
-    it = prefetch(video) if decode_ahead else iter(video)
+    # Decode on a reader thread, overlapping the models; closing joins it. The reader
+    # decodes and converts to gray, the resize runs here (the split measured fastest,
+    # docs/performance.md); two images ahead bound the queue's memory for large frames.
+    images = prefetch(video.images(), depth=2) if decode_ahead else video.images()
+    it = video.frames(images)
     try:
         # Peek the first frame so that an empty video fails before any output is opened.
         first = next(it)
         return run_frames_multi(_chain(first, it), infos, models, sinks_per_model, progress)
     finally:
         it.close()
+        images.close()
 
 
 def _chain(first: Frame, rest: Iterable[Frame]) -> Iterable[Frame]:

@@ -36,8 +36,13 @@ class Frame:
 def to_gray(image: np.ndarray, size: tuple[int, int]) -> np.ndarray:
     """Convert any decoded image to uint8 gray of ``size`` = (width, height), INTER_AREA.
 
-    Accepts gray, BGR, BGRA and 16-bit images.
+    Accepts gray, BGR, BGRA and 16-bit images: :func:`resize` of :func:`gray`.
     """
+    return resize(gray(image), size)
+
+
+def gray(image: np.ndarray) -> np.ndarray:
+    """Any decoded image (gray, BGR, BGRA; 8 or 16 bit) as uint8 gray of its own size."""
     if image.dtype == np.uint16:
         image = (image >> 8).astype(np.uint8)
     elif image.dtype != np.uint8:
@@ -50,6 +55,11 @@ def to_gray(image: np.ndarray, size: tuple[int, int]) -> np.ndarray:
             image = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
         else:
             image = image[:, :, 0]
+    return image
+
+
+def resize(image: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """A uint8 gray image at ``size`` = (width, height), contiguous."""
     if (image.shape[1], image.shape[0]) != size:
         # INTER_AREA averages when shrinking; when enlarging it equals bilinear.
         image = cv2.resize(image, size, interpolation=cv2.INTER_AREA)
@@ -135,7 +145,17 @@ class VideoSource:
         return index / self.fps if self.fps else float(index)
 
     def __iter__(self) -> Iterator[Frame]:
-        """Yield frames in decode order.
+        """Yield frames in decode order: :meth:`frames` of :meth:`images`.
+
+        Raises
+        ------
+        VideoError, VideoTruncatedError
+            As :meth:`images`.
+        """
+        return self.frames(self.images())
+
+    def images(self) -> Generator[np.ndarray, None, None]:
+        """Yield the decoded images in decode order, in gray at the video's own size.
 
         Raises
         ------
@@ -143,29 +163,37 @@ class VideoSource:
             No frame could be decoded at all.
         VideoTruncatedError
             Decoding stopped well before the container's stated frame count; the
-            frames before the damage have been yielded.
+            images before the damage have been yielded.
         """
-        index = 0
+        count = 0
         try:
             while True:
                 ok, image = self._cap.read()
-                if not ok or image is None:
+                if not ok or image is None or image.size == 0:
                     break
-                if image.size == 0:
-                    break
-                yield Frame(index, self.time_of(index), to_gray(image, self.size))
-                index += 1
+                yield gray(image)
+                count += 1
         finally:
             self._cap.release()
-        if index == 0:
+        if count == 0:
             raise VideoError(f"no frames could be decoded from {self.name}")
         # Containers often over-state the count by a frame or two; only a clear
         # shortfall means damage.
-        if self.frame_count and index < self.frame_count - max(2, self.frame_count // 50):
+        if self.frame_count and count < self.frame_count - max(2, self.frame_count // 50):
             raise VideoTruncatedError(
-                f"{self.name}: decoding stopped at frame {index} of {self.frame_count} "
+                f"{self.name}: decoding stopped at frame {count} of {self.frame_count} "
                 "(file truncated or corrupt); the frames before it were processed"
             )
+
+    def frames(self, images: Iterable[np.ndarray]) -> Generator[Frame, None, None]:
+        """Number, time and resize the gray images of :meth:`images` (perhaps read ahead).
+
+        Kept apart from decoding so that a reader thread can decode and convert to
+        gray while the resize runs on the consumer's thread, beside the model: the
+        work then splits more evenly over two cores (docs/performance.md).
+        """
+        for index, image in enumerate(images):
+            yield Frame(index, self.time_of(index), resize(image, self.size))
 
     def close(self) -> None:
         self._cap.release()
