@@ -51,8 +51,6 @@ _PROGRESS_EVERY = 10
 #: Set in a pool worker by :func:`afvnn_cli.executors.init_worker`: where
 #: :func:`evaluate_video` sends its progress when called without a callback.
 worker_progress: Progress | None = None
-#: Whether to decode on a reader thread; off in a pool worker, which has one core.
-decode_ahead = True
 
 
 @dataclass(frozen=True)
@@ -216,11 +214,14 @@ def _sinks(task: VideoTask, written: dict[str, dict[str, str]]) -> list[list[Any
     return sinks
 
 
-def evaluate_video(task: VideoTask, progress: Progress | None = None) -> list[VideoResult]:
+def evaluate_video(task: VideoTask, progress: Progress | None = None,
+                   decode_ahead: bool = False) -> list[VideoResult]:
     """Run every model of ``task`` over one decode of its video, one result per model.
 
     Never raises for a bad video (``error`` is set). ``progress(name, frames_done)``
     is called every few frames (default: :data:`worker_progress`, set in a pool worker).
+    ``decode_ahead`` decodes on a second thread: for ``--jobs 1``, which has the
+    machine to itself; a pool worker has one core.
     """
     results = [VideoResult(task.name, task.path, model=m) for m in task.models]
     progress = progress or worker_progress

@@ -71,7 +71,6 @@ def init_worker(progress_queue: Any = None) -> None:
     """Process-pool initializer: one OpenCV thread per worker, Ctrl-C left to the parent."""
     global _progress_queue
     cv2.setNumThreads(1)
-    batch.decode_ahead = False  # --jobs N workers keep N cores busy; a reader thread adds none
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _progress_queue = progress_queue
     if progress_queue is not None:
@@ -110,8 +109,8 @@ def run_local(tasks: Sequence[VideoTask], jobs: int, progress: Progress | None =
 
 def _run_here(tasks: Sequence[VideoTask], progress: Progress | None) -> Results:
     for task in tasks:
-        with _opencv_threads(1):  # as in a worker: the decoder has the other core
-            res = evaluate_video(task, progress)
+        with _opencv_threads(1):  # the second core goes to decode-ahead
+            res = evaluate_video(task, progress, decode_ahead=True)
         if any(r.interrupted for r in res):  # an unfinished video is not a result
             raise KeyboardInterrupt
         yield res
@@ -214,7 +213,6 @@ def import_distributed() -> Any:
 def dask_worker(task: VideoTask) -> list[VideoResult]:
     """The Dask task of one video: :func:`evaluate_video` with one OpenCV thread."""
     cv2.setNumThreads(1)  # the worker has one thread; OpenCV's own pool would oversubscribe
-    batch.decode_ahead = False
     return evaluate_video(task)
 
 

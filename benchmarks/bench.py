@@ -29,10 +29,9 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
-from unittest import mock
 
 import cv2
 import numpy as np
@@ -41,7 +40,7 @@ from afvnn_cli.labels import write_labels
 from afvnn_cli.models import make_model
 from afvnn_cli.models.afvnn import AFVNNModel
 from afvnn_cli.params import Params
-from afvnn_cli.pipeline import run
+from afvnn_cli.pipeline import run, run_models
 from afvnn_cli.synth import render
 from afvnn_cli.writers.csv_writer import CSVWriter
 
@@ -187,11 +186,6 @@ def decode_only(path: Path) -> int:
     return n
 
 
-def _serial(items: Iterable[Any]) -> Iterator[Any]:
-    """Decode-ahead switched off: the frames are read on the caller's thread."""
-    yield from items
-
-
 def pipeline_ratio(video: Path, tmp: Path, repeats: int) -> dict[str, float]:
     csv = tmp / "out.csv"
 
@@ -199,8 +193,7 @@ def pipeline_ratio(video: Path, tmp: Path, repeats: int) -> dict[str, float]:
         run(video, Params(), [CSVWriter(csv)])
 
     def no_prefetch() -> None:
-        with mock.patch("afvnn_cli.pipeline.prefetch", _serial):
-            run(video, Params(), [CSVWriter(csv)])
+        run_models(video, [make_model("afvnn", None)], [[CSVWriter(csv)]], decode_ahead=False)
 
     def cli() -> None:
         subprocess.run(["afvnn", "detect", str(video), "--csv", str(tmp / "cli.csv"), "-q"],
@@ -262,7 +255,7 @@ def _children_cpu() -> float:
 _PEAK_RSS = """
 import sys
 from pathlib import Path
-from afvnn_cli.pipeline import run
+from afvnn_cli.pipeline import run, run_models
 from afvnn_cli.writers.csv_writer import CSVWriter
 result = run(sys.argv[1], None, [CSVWriter(sys.argv[2])])
 status = Path("/proc/self/status").read_text().splitlines()

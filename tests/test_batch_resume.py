@@ -24,12 +24,12 @@ def runs(monkeypatch: pytest.MonkeyPatch) -> dict[str, Any]:
     """Counts evaluate_video per video (in process, --jobs 1); ``fail`` stops one video."""
     state: dict[str, Any] = {"count": Counter(), "fail": None}
 
-    def counting(task: VideoTask, progress: Any = None) -> list[VideoResult]:
+    def counting(task: VideoTask, progress: Any = None, **kwargs: Any) -> list[VideoResult]:
         state["count"][task.name] += 1
         name, exc = state["fail"] or (None, None)
         if task.name == name:
             raise exc
-        return evaluate_video(task, progress)
+        return evaluate_video(task, progress, **kwargs)
 
     monkeypatch.setattr(afvnn_cli.executors, "evaluate_video", counting)
     return state
