@@ -33,7 +33,7 @@ EXECUTORS = ("local", "dask")
 DASK_EXTRA = "pip install 'afvnn[dask]'"
 # On Linux a forked worker starts in milliseconds with afvnn already imported; a
 # spawned one spends ~0.5 s importing it (pandas most of that), which on two cores
-# costed --jobs 2 a third of its gain on 8 short videos (docs/performance.md).
+# cost --jobs 2 a third of its gain on 8 short videos (docs/performance.md).
 # Elsewhere fork is unsafe (macOS) or missing (Windows).
 _START_METHOD = "fork" if sys.platform.startswith("linux") else "spawn"
 # Seconds to wait for an existing Dask scheduler before giving up.

@@ -33,14 +33,6 @@ class Frame:
     gray: np.ndarray
 
 
-def to_gray(image: np.ndarray, size: tuple[int, int]) -> np.ndarray:
-    """Convert any decoded image to uint8 gray of ``size`` = (width, height), INTER_AREA.
-
-    Accepts gray, BGR, BGRA and 16-bit images: :func:`resize` of :func:`gray`.
-    """
-    return resize(gray(image), size)
-
-
 def gray(image: np.ndarray) -> np.ndarray:
     """Any decoded image (gray, BGR, BGRA; 8 or 16 bit) as uint8 gray of its own size."""
     if image.dtype == np.uint16:

@@ -25,7 +25,7 @@ from afvnn_cli.mcap_reader import read_mcap_metadata
 from afvnn_cli.models.afvnn import AFVNNModel
 from afvnn_cli.params import Params
 from afvnn_cli.pipeline import frames_from_arrays, run_frames
-from afvnn_cli.video import VideoSource, to_gray
+from afvnn_cli.video import VideoSource, gray, resize
 from afvnn_cli.writers.base import RunInfo
 from afvnn_cli.writers.csv_writer import CSVWriter
 
@@ -208,14 +208,14 @@ def test_sixteen_bit_and_rgba_frames_from_files(tmp_path: Path,
         assert cv2.imwrite(str(tmp_path / f"a{i:03d}.png"), alpha)
     assert cv2.imread(str(tmp_path / "d000.png"), cv2.IMREAD_UNCHANGED).dtype == np.uint16
     _cv_images(monkeypatch)
-    for pattern, gray in (("d%03d.png", round(0.587 * 128)), ("a%03d.png", round(0.299 * 200))):
+    for pattern, level in (("d%03d.png", round(0.587 * 128)), ("a%03d.png", round(0.299 * 200))):
         frames = list(VideoSource(tmp_path / pattern, size=(32, 32)))
         assert len(frames) == 3
-        assert all(f.gray.dtype == np.uint8 and np.all(f.gray == gray) for f in frames)
+        assert all(f.gray.dtype == np.uint8 and np.all(f.gray == level) for f in frames)
 
 
 @pytest.mark.parametrize(
-    ("image", "gray"),
+    ("image", "level"),
     [
         (np.full((8, 8, 4), (0, 0, 200, 0), np.uint8), round(0.299 * 200)),  # BGRA
         (np.full((8, 8), 0xFF00, np.uint16), 0xFF),  # 16-bit: the high byte
@@ -225,10 +225,10 @@ def test_sixteen_bit_and_rgba_frames_from_files(tmp_path: Path,
     ],
     ids=["bgra", "gray16", "bgr16", "float", "two-channel"],
 )
-def test_to_gray_handles_depth_and_channels(image: np.ndarray, gray: int) -> None:
-    out = to_gray(image, (4, 4))
+def test_gray_handles_depth_and_channels(image: np.ndarray, level: int) -> None:
+    out = resize(gray(image), (4, 4))
     assert out.shape == (4, 4) and out.dtype == np.uint8 and out.flags.c_contiguous
-    assert np.all(out == gray)
+    assert np.all(out == level)
 
 
 @pytest.mark.parametrize("size", [(1, 1), (4000, 3000)], ids=["1x1", "4000x3000"])
