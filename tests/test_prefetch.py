@@ -163,3 +163,24 @@ def test_decoding_on_the_callers_thread_gives_the_same_table(make_video):
     here, = run_models(clip, [Spy()], decode_ahead=False)
     assert here.table.equals(ahead.table) and len(here.table) == 25
     assert reader_alive == [False] * 25 and not _prefetch_threads()
+
+
+def test_run_seconds_time_the_frames_not_finishing_the_outputs(make_video):
+    # a plot renders in close(); the rate `afvnn detect` prints must not include it
+    class SlowToFinish:
+        def open(self, info):
+            pass
+
+        def write(self, record, frame=None):
+            pass
+
+        def close(self, partial=False):
+            time.sleep(0.5)
+
+        def abort(self):
+            pass
+
+    start = time.perf_counter()
+    result = run(_clip(make_video, n=10), sinks=[SlowToFinish()])
+    assert time.perf_counter() - start >= 0.5 and result.frames == 10
+    assert 0 < result.seconds < 0.5
