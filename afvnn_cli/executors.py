@@ -31,11 +31,6 @@ from afvnn_cli.errors import AfvnnError
 
 EXECUTORS = ("local", "dask")
 DASK_EXTRA = "pip install 'afvnn[dask]'"
-# On Linux a forked worker starts in milliseconds with afvnn already imported; a
-# spawned one spends ~0.5 s importing it (pandas most of that), which on two cores
-# cost --jobs 2 a third of its gain on 8 short videos (docs/performance.md).
-# Elsewhere fork is unsafe (macOS) or missing (Windows).
-_START_METHOD = "fork" if sys.platform.startswith("linux") else "spawn"
 # Seconds to wait for an existing Dask scheduler before giving up.
 _CONNECT_TIMEOUT = "10s"
 _progress_queue: Any = None
@@ -82,6 +77,20 @@ def _queue_progress(name: str, done: int) -> None:
         _progress_queue.put_nowait((name, done))
 
 
+def start_method() -> str:
+    """``"fork"`` on Linux when this process runs one thread, else ``"spawn"``.
+
+    A forked worker starts in milliseconds with afvnn already imported; a spawned
+    one spends ~0.5 s importing it, which on two cores cost ``--jobs 2`` a third of
+    its gain on 8 short videos (docs/performance.md). But a child forked while
+    another thread holds a lock (a Dask client's, a GUI's) can wait on it forever,
+    and on macOS fork is unsafe, on Windows missing.
+    """
+    if sys.platform.startswith("linux") and threading.active_count() == 1:
+        return "fork"
+    return "spawn"
+
+
 def run_local(tasks: Sequence[VideoTask], jobs: int, progress: Progress | None = None) -> Results:
     """A process pool of ``jobs`` workers; ``jobs == 1`` (or one video) runs in this process.
 
@@ -91,7 +100,7 @@ def run_local(tasks: Sequence[VideoTask], jobs: int, progress: Progress | None =
     """
     if jobs <= 1 or len(tasks) <= 1:
         return _run_here(tasks, progress)
-    ctx = mp.get_context(_START_METHOD)
+    ctx = mp.get_context(start_method())
     q = ctx.Queue() if progress is not None else None
     pool = ProcessPoolExecutor(min(jobs, len(tasks)), mp_context=ctx,
                                initializer=init_worker, initargs=(q,))

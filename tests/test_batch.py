@@ -256,12 +256,21 @@ _AFTER_OPENCV_POOL = """
 import sys
 import cv2
 import numpy as np
+import afvnn_cli.executors as executors
 from afvnn_cli.cli.main import cli
 cv2.setNumThreads(2)
 big = np.zeros((2000, 2000, 3), np.uint8)
 for _ in range(3):  # starts OpenCV's thread pool in this (parent) process
     cv2.resize(cv2.cvtColor(big, cv2.COLOR_BGR2GRAY), (128, 128), interpolation=cv2.INTER_AREA)
-cli(["batch", sys.argv[1], "--labels", sys.argv[2], "--jobs", "2", "--json", sys.argv[3], "-q"])
+chosen = []
+method = executors.start_method
+executors.start_method = lambda: chosen.append(method()) or chosen[-1]
+try:
+    cli(["batch", sys.argv[1], "--labels", sys.argv[2], "--jobs", "2", "--json", sys.argv[3],
+         "-q"])
+except SystemExit as exc:
+    print(chosen, file=sys.stderr)
+    sys.exit(exc.code if chosen == ["fork"] else 3)
 """
 
 
@@ -313,3 +322,22 @@ def test_closing_a_started_pool_before_reading_cancels_the_queued_videos(tmp_pat
     assert not multiprocessing.active_children()
     written = sorted(tmp_path.glob("v*.csv"))
     assert len(written) < len(tasks)  # those already handed to a worker may finish
+
+
+def test_workers_are_spawned_while_another_thread_runs():
+    # a thread of the caller's may hold a lock at the fork; fork only a one-thread process
+    import sys
+    import threading
+
+    from afvnn_cli.executors import start_method
+
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait)
+    other.start()
+    try:
+        assert start_method() == "spawn"
+    finally:
+        stop.set()
+        other.join()
+    if sys.platform.startswith("linux") and threading.active_count() == 1:
+        assert start_method() == "fork"
