@@ -46,11 +46,9 @@ def cartridges(p: np.ndarray, w: np.ndarray, out: np.ndarray | None = None) -> n
     flat = p.reshape(-1, N)
     full = cv2.filter2D(flat, _DEPTH[dtype], w.astype(dtype, copy=False),
                         borderType=cv2.BORDER_REPLICATE)
-    inner = block_interiors(full.reshape(*lead, M, N))
     if out is None:
         out = np.empty((*lead, 6 * m, 6 * n), dtype=dtype)
-    out.reshape(*lead, m, 6, n, 6)[...] = inner
-    return out
+    return _copy_interiors(full.reshape(*lead, M, N), out)
 
 
 def block_interiors(full: np.ndarray) -> np.ndarray:
@@ -60,6 +58,18 @@ def block_interiors(full: np.ndarray) -> np.ndarray:
     """
     *lead, M, N = full.shape
     return full.reshape(*lead, M // 8, 8, N // 8, 8)[..., 1:7, :, 1:7]
+
+
+def _copy_interiors(full: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """Write :func:`block_interiors` of ``full`` into ``out`` ``(..., 6M/8, 6N/8)``.
+
+    ``out`` may be a strided view (a padded grid's interior); reshaped without a
+    copy, so that the values land in it, not in a temporary.
+    """
+    *lead, R, S = out.shape
+    np.copyto(np.reshape(out, (*lead, R // 6, 6, S // 6, 6), copy=False),
+              block_interiors(full))
+    return out
 
 
 def _separate(kernel: np.ndarray, dtype: np.dtype) -> tuple[np.ndarray, np.ndarray] | None:
@@ -132,9 +142,7 @@ class CartridgeChange:
         else:
             cv2.filter2D(self._diff, depth, self._kernel, dst=full,
                          borderType=cv2.BORDER_REPLICATE)
-        B, R, S = out.shape
-        np.copyto(np.reshape(out, (B, R // 6, 6, S // 6, 6), copy=False),
-                  block_interiors(self._full))
+        _copy_interiors(self._full, out)
         self._older, self._last = self._last, g
         return out
 

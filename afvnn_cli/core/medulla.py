@@ -25,6 +25,7 @@ _FEATURES = np.array([
     [-_D, 0, _D, -1, 0, 1, -_D, 0, _D],
     [_D, 1, _D, 0, 0, 0, -_D, -1, -_D],
 ])
+_FEATURES_OF = {np.dtype(t): _FEATURES.astype(t) for t in (np.float64, np.float32)}
 
 
 def block_features(x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
@@ -51,7 +52,9 @@ def block_features(x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     blocks = x.reshape(*lead, R // 3, 3, S // 3, 3)
     nd = len(lead)
     rows = np.ascontiguousarray(blocks.transpose(*range(nd), nd + 1, nd + 3, nd, nd + 2))
-    features = _FEATURES if x.dtype == np.float64 else _FEATURES.astype(x.dtype)
+    features = _FEATURES_OF.get(x.dtype)
+    if features is None:
+        features = _FEATURES.astype(x.dtype)
     return np.matmul(features, rows.reshape(*lead, 9, -1), out=out)
 
 

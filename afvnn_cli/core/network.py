@@ -18,6 +18,7 @@ import numpy as np
 from afvnn_cli.core.lamina import CartridgeChange, NeighbourMean
 from afvnn_cli.core.lobula import lobula_input
 from afvnn_cli.core.medulla import block_features, correlate_features, medulla_output
+from afvnn_cli.core.retina import luminance_gain
 from afvnn_cli.core.shunting import shunting_step
 from afvnn_cli.params import Params
 
@@ -55,10 +56,9 @@ class _Buffers:
         cells = (R // 3) * (S // 3)
         f = functools.partial(np.empty, dtype=dtype)
         self.shape = (B, H, W)
-        gain = 1.0 / 255.0 if params.luminance_scale == "unit" else 1.0
-        self.cartridge_change = CartridgeChange((B, H, W), params.w_uv, gain, dtype)
-        border = params.border
-        self.neighbour_mean = NeighbourMean((B, R, S), border, dtype)
+        self.cartridge_change = CartridgeChange(
+            (B, H, W), params.w_uv, luminance_gain(params.luminance_scale), dtype)
+        self.neighbour_mean = NeighbourMean((B, R, S), params.border, dtype)
         # E is kept padded, the layout NeighbourMean filters: (padded, interior view).
         self.E = self._padded()
         self.E_prev = self._padded()

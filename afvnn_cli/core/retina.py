@@ -10,14 +10,20 @@ from __future__ import annotations
 import numpy as np
 
 
+def luminance_gain(scale: str) -> float:
+    """Luminance per gray level: ``1/255`` for ``scale="unit"``, ``1`` for ``"8bit"``."""
+    return 1.0 / 255.0 if scale == "unit" else 1.0
+
+
 def luminance(frames: np.ndarray, scale: str, out: np.ndarray | None = None) -> np.ndarray:
     """Gray levels as luminance: ``g / 255`` for ``scale="unit"``, ``g`` for ``"8bit"``."""
     if out is None:
         out = np.empty(frames.shape)  # float64; pass ``out`` for another precision
     # A cast copy, then an in-place product: faster than one mixed-type ufunc.
     np.copyto(out, frames, casting="unsafe")
-    if scale == "unit":
-        out *= 1.0 / 255.0
+    gain = luminance_gain(scale)
+    if gain != 1.0:
+        out *= gain
     return out
 
 
