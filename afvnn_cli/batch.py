@@ -220,8 +220,8 @@ def evaluate_video(task: VideoTask, progress: Progress | None = None,
 
     Never raises for a bad video (``error`` is set). ``progress(name, frames_done)``
     is called every few frames (default: :data:`worker_progress`, set in a pool worker).
-    ``decode_ahead`` decodes on a second thread: for ``--jobs 1``, which has the
-    machine to itself; a pool worker has one core.
+    ``decode_ahead`` decodes on a second thread: for a lone video with two cores to
+    itself; a pool worker, and ``--jobs 1``, have one core.
     """
     results = [VideoResult(task.name, task.path, model=m) for m in task.models]
     progress = progress or worker_progress

@@ -94,12 +94,16 @@ def start_method() -> str:
 def run_local(tasks: Sequence[VideoTask], jobs: int, progress: Progress | None = None) -> Results:
     """A process pool of ``jobs`` workers; ``jobs == 1`` (or one video) runs in this process.
 
+    ``jobs`` is the number of cores the batch may keep busy: ``--jobs 1`` runs one
+    thread (a user passes it to leave the other cores free), while one video under
+    ``jobs >= 2`` decodes ahead on a second thread instead of starting a pool.
+
     The workers start now, not at the first ``next``: with fork they must start
     before the caller starts threads of its own (a progress display), whose locks
     a forked child would inherit.
     """
     if jobs <= 1 or len(tasks) <= 1:
-        return _run_here(tasks, progress)
+        return _run_here(tasks, progress, decode_ahead=jobs > 1)
     ctx = mp.get_context(start_method())
     q = ctx.Queue() if progress is not None else None
     pool = ProcessPoolExecutor(min(jobs, len(tasks)), mp_context=ctx,
@@ -116,10 +120,11 @@ def run_local(tasks: Sequence[VideoTask], jobs: int, progress: Progress | None =
     return _PoolResults(pool, _collect(pool, owner, q, progress))
 
 
-def _run_here(tasks: Sequence[VideoTask], progress: Progress | None) -> Results:
+def _run_here(tasks: Sequence[VideoTask], progress: Progress | None,
+              decode_ahead: bool) -> Results:
     for task in tasks:
-        with _opencv_threads(1):  # the second core goes to decode-ahead
-            res = evaluate_video(task, progress, decode_ahead=True)
+        with _opencv_threads(1):  # one core each for the model and, if on, decode-ahead
+            res = evaluate_video(task, progress, decode_ahead=decode_ahead)
         if any(r.interrupted for r in res):  # an unfinished video is not a result
             raise KeyboardInterrupt
         yield res

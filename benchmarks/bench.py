@@ -14,7 +14,8 @@ so that load from other processes hits them alike):
    video, against bare OpenCV decode + gray + INTER_AREA resize of that file;
 4. ``afvnn batch`` over 8 videos, ``--jobs 1`` against ``--jobs 2``;
 5. peak RSS of a detect run on a short and a 10x longer video;
-6. the batched core, B = 16 streams, against one stream, per precision.
+6. the batched core, B = 16 streams, against one stream, per precision, in CPU time
+   with OpenCV on one thread.
 """
 
 from __future__ import annotations
@@ -128,17 +129,30 @@ def core_fps(n: int, repeats: int) -> dict[str, float]:
 
 
 def batched_core(n: int, repeats: int, batch: int = 16) -> dict[str, Any]:
-    """Per-stream frames/s of B streams in one step against one stream, per precision."""
+    """Per-stream cost of B streams in one step against one stream, per precision.
+
+    The ratio is taken in CPU time with OpenCV's pool at one thread: on a 16-stream
+    stack OpenCV would otherwise split its filters over both cores, a wall-clock
+    gain that costs the same CPU per frame (the wall-clock ratio is kept beside it).
+    """
     rng = np.random.default_rng(1)
     stacks = list(rng.integers(0, 256, (n, batch, SIDE, SIDE), dtype=np.uint8))
     singles = [s[:1] for s in stacks]
     out: dict[str, Any] = {"batch": batch}
-    for label, params in (("float32", None), ("float64", F64)):
-        t = interleaved({"single": _feed("afvnn", singles, 1, params),
-                         "batched": _feed("afvnn", stacks, batch, params)}, repeats)
-        single, per_stream = n / t["single"], n * batch / t["batched"]
-        out[label] = {"single_fps": single, "batched_fps_per_stream": per_stream,
-                      "per_frame_cost_ratio": per_stream / single}
+    threads = cv2.getNumThreads()
+    cv2.setNumThreads(1)
+    try:
+        for label, params in (("float32", None), ("float64", F64)):
+            variants = {"single": _feed("afvnn", singles, 1, params),
+                        "batched": _feed("afvnn", stacks, batch, params)}
+            cpu = interleaved(variants, repeats, time.process_time)
+            wall = interleaved(variants, repeats)
+            single, per_stream = n / cpu["single"], n * batch / cpu["batched"]
+            out[label] = {"single_fps": single, "batched_fps_per_stream": per_stream,
+                          "per_frame_cost_ratio": per_stream / single,
+                          "wall_clock_ratio": wall["single"] * batch / wall["batched"]}
+    finally:
+        cv2.setNumThreads(threads)
     return out
 
 
@@ -299,9 +313,11 @@ def markdown(res: dict[str, Any]) -> str:
         f"| peak RSS, {mem['short_frames']} / {mem['long_frames']} frames | "
         f"{mem['short_peak_rss_mib']:.0f} / {mem['long_peak_rss_mib']:.0f} MiB "
         f"(+{mem['growth_mib']:.1f}) |",
-        *(f"| batched core {label}, B = {bc['batch']}, per stream / single | "
-          f"{bc[label]['batched_fps_per_stream']:,.0f} / {bc[label]['single_fps']:,.0f} f/s: "
-          f"**{bc[label]['per_frame_cost_ratio']:.2f}x** |" for label in ("float32", "float64")),
+        *(f"| batched core {label}, B = {bc['batch']}, per stream / single, CPU time, "
+          f"OpenCV on one thread | {bc[label]['batched_fps_per_stream']:,.0f} / "
+          f"{bc[label]['single_fps']:,.0f} f/s: **{bc[label]['per_frame_cost_ratio']:.2f}x** "
+          f"(wall clock {bc[label]['wall_clock_ratio']:.2f}x) |"
+          for label in ("float32", "float64")),
     ]
     return "\n".join([
         f"Machine: {m['cores']} cores, {m['cpu']}, Python {m['python']}, NumPy {m['numpy']}, "

@@ -341,3 +341,25 @@ def test_workers_are_spawned_while_another_thread_runs():
         other.join()
     if sys.platform.startswith("linux") and threading.active_count() == 1:
         assert start_method() == "fork"
+
+
+@pytest.mark.parametrize(("jobs", "videos", "ahead"), [(1, 2, False), (1, 1, False),
+                                                       (2, 1, True)])
+def test_jobs_counts_the_cores_a_batch_keeps_busy(monkeypatch, tmp_path, jobs, videos, ahead):
+    # --jobs 1 is how a user leaves the other cores free: no decode-ahead thread then;
+    # a lone video with two cores to itself runs in this process and decodes ahead
+    import afvnn_cli.executors as executors_module
+    from afvnn_cli.batch import VideoTask
+    from afvnn_cli.params import Params
+
+    seen: list[bool] = []
+
+    def spy(task, progress=None, decode_ahead=False):
+        seen.append(decode_ahead)
+        return []
+
+    monkeypatch.setattr(executors_module, "evaluate_video", spy)
+    tasks = [VideoTask(f"v{i}.avi", str(tmp_path / f"v{i}.avi"), Params())
+             for i in range(videos)]
+    list(executors_module.run_local(tasks, jobs=jobs))
+    assert seen == [ahead] * videos

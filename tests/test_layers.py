@@ -138,6 +138,15 @@ def test_medulla_sigmoid_is_zero_at_rest():
     assert np.all(np.isfinite(medulla_output(np.array([-1e6, 1e6]), "exp(-m)")))
 
 
+@pytest.mark.parametrize(("sigmoid", "shift"), [("exp(-m)", 0.0), ("exp(1-m)", 1.0)])
+def test_medulla_output_is_eq6_logistic_over_its_whole_range(sigmoid, shift):
+    # computed as tanh((m - shift) / 2) / 2: the same function as Eq. (6)'s logistic
+    m = np.linspace(-40.0, 40.0, 801)
+    logistic = 1.0 / (1.0 + np.exp(-(m - shift))) - 0.5
+    np.testing.assert_allclose(medulla_output(m, sigmoid), logistic, rtol=0, atol=1e-15)
+    assert np.all(np.abs(medulla_output(m, sigmoid)) <= 0.5)
+
+
 def test_direction_points_the_way_activity_moved():
     # activity at the left neighbour at t-1 and at the centre at t: motion to the right
     xp, x = np.zeros((3, 3)), np.zeros((3, 3))

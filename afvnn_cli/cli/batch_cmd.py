@@ -196,8 +196,8 @@ def _document(entries: list[Entry], results: dict[str, list[VideoResult]],
               help="Directory for per-video outputs (--csv/--mcap/--plot), named after the "
                    "video's path under FOLDER; created if missing.")
 @click.option("-j", "--jobs", type=click.IntRange(min=1), default=None,
-              help="Worker processes, one video and one core each (default: the number of "
-                   "CPUs; 1 runs in this process and decodes ahead on a second thread); with "
+              help="Cores to use: worker processes, one video and one core each (default: the "
+                   "number of CPUs; 1 runs in this process on one core); with "
                    "--executor dask and no --scheduler, the workers of the local Dask cluster.")
 @param_options
 @model_options

@@ -25,10 +25,23 @@ _FEATURES = np.array([
     [-_D, 0, _D, -1, 0, 1, -_D, 0, _D],
     [_D, 1, _D, 0, 0, 0, -_D, -1, -_D],
 ])
-_FEATURES_OF = {np.dtype(t): _FEATURES.astype(t) for t in (np.float64, np.float32)}
 
 
-def block_features(x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+def feature_weights(signs: tuple[float, float, float] = (1.0, 1.0, 1.0),
+                    dtype: type = np.float64) -> np.ndarray:
+    """The ``(4, 9)`` weights of :func:`block_features`, rows ``S, h, v`` times ``signs``.
+
+    :func:`correlate_features` is linear in each of those rows, so a sign folded
+    into the weights reverses the correlator (Eq. 5) or the direction (Eq. 12)
+    at no cost per frame.
+    """
+    w = _FEATURES.copy()
+    w[SUM:] *= np.asarray(signs, dtype=np.float64)[:, None]
+    return w.astype(dtype)
+
+
+def block_features(x: np.ndarray, out: np.ndarray | None = None,
+                   weights: np.ndarray | None = None) -> np.ndarray:
     """``(c, S, h, v)`` of every 3x3 LMC block: the ingredients of Eq. (5) and (12).
 
     ``h = sum_k x_k cos(theta_k)`` and ``v = sum_k x_k sin(theta_k)`` over the 8
@@ -40,6 +53,8 @@ def block_features(x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         LMC potentials, shape ``(..., 6m, 6n)``.
     out
         Optional ``(..., 4, 2m * 2n)`` array of ``x``'s dtype to write into.
+    weights
+        :func:`feature_weights` of ``x``'s dtype (default: unsigned).
 
     Returns
     -------
@@ -52,20 +67,22 @@ def block_features(x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     blocks = x.reshape(*lead, R // 3, 3, S // 3, 3)
     nd = len(lead)
     rows = np.ascontiguousarray(blocks.transpose(*range(nd), nd + 1, nd + 3, nd, nd + 2))
-    features = _FEATURES_OF.get(x.dtype)
-    if features is None:
-        features = _FEATURES.astype(x.dtype)
-    return np.matmul(features, rows.reshape(*lead, 9, -1), out=out)
+    if weights is None:
+        weights = feature_weights(dtype=x.dtype)
+    return np.matmul(weights, rows.reshape(*lead, 9, -1), out=out)
 
 
-def correlate_features(F: np.ndarray, F_prev: np.ndarray, signs: np.ndarray,
-                       out: np.ndarray | None = None) -> np.ndarray:
+def correlate_features(F: np.ndarray, F_prev: np.ndarray, signs: np.ndarray | None = None,
+                       out: np.ndarray | None = None,
+                       work: np.ndarray | None = None) -> np.ndarray:
     """Eq. (5) and (12) from block features of this and the last frame.
 
     ``c(t) G(t-1) - G(t) c(t-1)`` for ``G = S, h, v``: the correlator sum of Eq. (5)
     ``m = sum_k [c(t) f(x_k) - x_k(t) f(c)]`` (the centre's own terms cancel) and
     the projections ``m2h``, ``m2v`` of Eq. (12), each multiplied by its sign in
-    ``signs`` (shape ``(3, 1)``; -1 reverses the printed correlator or direction).
+    ``signs`` (shape ``(3, 1)``; -1 reverses the printed correlator or direction;
+    None when the signs are already in the features, see :func:`feature_weights`).
+    ``work``, of ``out``'s shape, spares a temporary.
 
     Returns
     -------
@@ -74,8 +91,9 @@ def correlate_features(F: np.ndarray, F_prev: np.ndarray, signs: np.ndarray,
     """
     c, c_prev = F[..., CENTRE:CENTRE + 1, :], F_prev[..., CENTRE:CENTRE + 1, :]
     out = np.multiply(c, F_prev[..., SUM:, :], out=out)
-    out -= F[..., SUM:, :] * c_prev
-    out *= signs
+    out -= np.multiply(F[..., SUM:, :], c_prev, out=work)
+    if signs is not None:
+        out *= np.asarray(signs, dtype=out.dtype)
     return out
 
 
@@ -102,17 +120,16 @@ def correlation(x: np.ndarray, x_prev: np.ndarray, sign: int) -> np.ndarray:
 
 
 def medulla_output(m: np.ndarray, sigmoid: str, out: np.ndarray | None = None) -> np.ndarray:
-    """Eq. (6): ``M_pq = 1 / (1 + exp(-m_pq)) - 0.5`` (or ``exp(1 - m)`` as printed)."""
-    z = np.negative(m, out=out) if sigmoid == "exp(-m)" else np.subtract(1.0, m, out=out)
-    # clip so that exp stays finite: e^700 in float64, e^80 in float32 (np.clip's
-    # wrapper costs more than the two ufuncs)
-    limit = 80.0 if z.dtype == np.float32 else 700.0
-    np.maximum(z, -limit, out=z)
-    np.minimum(z, limit, out=z)
-    np.exp(z, out=z)
-    z += 1.0
-    np.divide(1.0, z, out=z)
-    z -= 0.5
+    """Eq. (6): ``M_pq = 1 / (1 + exp(-m_pq)) - 0.5`` (or ``exp(1 - m)`` as printed).
+
+    Computed as the identical ``tanh(m / 2) / 2`` (``tanh((m - 1) / 2) / 2``): three
+    passes instead of seven, and finite for any ``m`` with no clipping.
+    """
+    z = np.multiply(m, 0.5, out=out) if sigmoid == "exp(-m)" else np.subtract(m, 1.0, out=out)
+    if sigmoid != "exp(-m)":
+        z *= 0.5
+    np.tanh(z, out=z)
+    z *= 0.5
     return z
 
 

@@ -1,11 +1,12 @@
 """The AFVNN stepper: retina -> lamina -> medulla -> lobula, one frame at a time.
 
 Speed (docs/performance.md): every per-cell array is allocated once per stream
-shape and updated in place; the 3x3 stages are OpenCV filters over the whole
-``(B, H, W)`` stack; Eq. (1) and (2) run as one filter of the frames' difference
+shape and updated in place; Eq. (1)-(4) run per chunk of :data:`CHUNK` streams,
+the 3x3 stages as OpenCV filters over each chunk's stack; Eq. (1) and (2) run as
+one filter of the frames' difference
 (:class:`~afvnn_cli.core.lamina.CartridgeChange`, by linearity); the medulla keeps
 last frame's block features (:func:`~afvnn_cli.core.medulla.block_features`)
-rather than last frame's LMCs.
+rather than last frame's LMCs, with the signs of Eq. (5) and (12) in their weights.
 """
 
 from __future__ import annotations
@@ -17,7 +18,12 @@ import numpy as np
 
 from afvnn_cli.core.lamina import CartridgeChange, NeighbourMean
 from afvnn_cli.core.lobula import lobula_input
-from afvnn_cli.core.medulla import block_features, correlate_features, medulla_output
+from afvnn_cli.core.medulla import (
+    block_features,
+    correlate_features,
+    feature_weights,
+    medulla_output,
+)
 from afvnn_cli.core.retina import luminance_gain
 from afvnn_cli.core.shunting import shunting_step
 from afvnn_cli.params import Params
@@ -48,32 +54,64 @@ class NetworkOutput(NamedTuple):
     m2: np.ndarray
 
 
-class _Buffers:
-    """The per-cell state and work arrays of ``B`` streams of ``H x W`` frames."""
+#: Streams whose retina-to-LMC work runs together: their work arrays (~0.3 MiB a
+#: stream in float32) then stay in the L2 cache, where a 16-stream stack's would not
+#: (docs/performance.md).
+CHUNK = 4
 
-    def __init__(self, B: int, H: int, W: int, params: Params, dtype: type = np.float64):
+
+class _Front:
+    """Eq. (1)-(4) for ``B`` streams: frames in, LMC potentials ``x`` out, in place."""
+
+    def __init__(self, B: int, H: int, W: int, params: Params, dtype: type):
         R, S = 6 * H // 8, 6 * W // 8
-        cells = (R // 3) * (S // 3)
-        f = functools.partial(np.empty, dtype=dtype)
-        self.shape = (B, H, W)
         self.cartridge_change = CartridgeChange(
             (B, H, W), params.w_uv, luminance_gain(params.luminance_scale), dtype)
         self.neighbour_mean = NeighbourMean((B, R, S), params.border, dtype)
         # E is kept padded, the layout NeighbourMean filters: (padded, interior view).
         self.E = self._padded()
         self.E_prev = self._padded()
-        self.Y = f((B, R, S))
+        self.Y = np.empty((B, R, S), dtype=dtype)
         self.x = np.zeros((B, R, S), dtype=dtype)
-        self.F = f((B, 4, cells))
-        self.F_prev = np.zeros((B, 4, cells), dtype=dtype)
-        self.m = f((B, 3, cells))
-        self.M = f((B, R // 3, S // 3))
-        self.M_flat = self.M.reshape(B, cells)
-        self.m2 = self.m[:, 1:].reshape(B, 2, R // 3, S // 3)
+        self.params = params
 
     def _padded(self) -> tuple[np.ndarray, np.ndarray]:
         pad = self.neighbour_mean.padded()
         return pad, pad[:, 1:-1, 1:-1]
+
+    def reset(self) -> None:
+        self.cartridge_change.reset()
+        self.E_prev[0].fill(0.0)
+        self.x.fill(0.0)
+
+    def step(self, frames: np.ndarray) -> np.ndarray:
+        # Eq. (1), (2): E = X - f(X) of the cartridges, straight from the gray frames.
+        E = self.E[1]
+        self.cartridge_change(frames, out=E)
+        # Eq. (3): Y = E - mean of the neighbours' f(E).
+        np.subtract(E, self.neighbour_mean(self.E_prev[0]), out=self.Y)
+        self.E, self.E_prev = self.E_prev, self.E
+        P = self.params
+        return shunting_step(self.x, self.Y, P.A_l, P.B_l, P.dt, P.shunting, out=self.x)  # Eq. (4)
+
+
+class _Buffers:
+    """The state and work arrays of ``B`` streams of ``H x W`` frames."""
+
+    def __init__(self, B: int, H: int, W: int, params: Params, dtype: type = np.float64):
+        R, S = 6 * H // 8, 6 * W // 8
+        cells = (R // 3) * (S // 3)
+        f = functools.partial(np.empty, dtype=dtype)
+        self.shape = (B, H, W)
+        self.chunks = [slice(i, min(i + CHUNK, B)) for i in range(0, B, CHUNK)]
+        self.fronts = [_Front(c.stop - c.start, H, W, params, dtype) for c in self.chunks]
+        self.F = f((B, 4, cells))
+        self.F_prev = np.zeros((B, 4, cells), dtype=dtype)
+        self.m = f((B, 3, cells))
+        self.m_work = f((B, 3, cells))
+        self.M = f((B, R // 3, S // 3))
+        self.M_flat = self.M.reshape(B, cells)
+        self.m2 = self.m[:, 1:].reshape(B, 2, R // 3, S // 3)
 
 
 class AFVNN:
@@ -89,9 +127,9 @@ class AFVNN:
         self.batch = batch
         self._dtype = np.dtype(self.params.precision)
         P = self.params
-        # Row signs of correlate_features: m (Eq. 5), then m2h and m2v (Eq. 12).
-        self._signs = np.array([[P.correlator_sign], [P.direction_sign], [P.direction_sign]],
-                               dtype=np.float64)
+        # Signs of m (Eq. 5), then m2h and m2v (Eq. 12), folded into the block features.
+        self._weights = feature_weights(
+            (P.correlator_sign, P.direction_sign, P.direction_sign), self._dtype)
         self._buf: _Buffers | None = None
         self.reset()
 
@@ -111,21 +149,14 @@ class AFVNN:
         """
         P = self.params
         b = self._buffers(frames.shape)
-        if self._first:
-            b.cartridge_change.reset()
-            b.E_prev[0].fill(0.0)
-            b.x.fill(0.0)
-        # Eq. (1), (2): E = X - f(X) of the cartridges, straight from the gray frames.
-        E = b.E[1]
-        b.cartridge_change(frames, out=E)
-        # Eq. (3): Y = E - mean of the neighbours' f(E).
-        np.subtract(E, b.neighbour_mean(b.E_prev[0]), out=b.Y)
-        b.E, b.E_prev = b.E_prev, b.E
-        shunting_step(b.x, b.Y, P.A_l, P.B_l, P.dt, P.shunting, out=b.x)  # Eq. (4)
-        block_features(b.x, out=b.F)
+        for chunk, front in zip(b.chunks, b.fronts, strict=True):
+            if self._first:
+                front.reset()
+            x = front.step(frames[chunk])  # Eq. (1)-(4)
+            block_features(x, out=b.F[chunk], weights=self._weights)
         if self._first:
             b.F_prev[...] = b.F
-        correlate_features(b.F, b.F_prev, self._signs, out=b.m)  # Eq. (5), (12)
+        correlate_features(b.F, b.F_prev, out=b.m, work=b.m_work)  # Eq. (5), (12)
         b.F, b.F_prev = b.F_prev, b.F
         m = b.m[:, 0]
         if P.medulla_response == "rectified":
