@@ -72,17 +72,15 @@ def block_features(x: np.ndarray, out: np.ndarray | None = None,
     return np.matmul(weights, rows.reshape(*lead, 9, -1), out=out)
 
 
-def correlate_features(F: np.ndarray, F_prev: np.ndarray, signs: np.ndarray | None = None,
-                       out: np.ndarray | None = None,
+def correlate_features(F: np.ndarray, F_prev: np.ndarray, out: np.ndarray | None = None,
                        work: np.ndarray | None = None) -> np.ndarray:
     """Eq. (5) and (12) from block features of this and the last frame.
 
     ``c(t) G(t-1) - G(t) c(t-1)`` for ``G = S, h, v``: the correlator sum of Eq. (5)
     ``m = sum_k [c(t) f(x_k) - x_k(t) f(c)]`` (the centre's own terms cancel) and
-    the projections ``m2h``, ``m2v`` of Eq. (12), each multiplied by its sign in
-    ``signs`` (shape ``(3, 1)``; -1 reverses the printed correlator or direction;
-    None when the signs are already in the features, see :func:`feature_weights`).
-    ``work``, of ``out``'s shape, spares a temporary.
+    the projections ``m2h``, ``m2v`` of Eq. (12), each with the sign that
+    :func:`feature_weights` gave its row of the features (-1 reverses the printed
+    correlator or direction). ``work``, of ``out``'s shape, spares a temporary.
 
     Returns
     -------
@@ -92,9 +90,14 @@ def correlate_features(F: np.ndarray, F_prev: np.ndarray, signs: np.ndarray | No
     c, c_prev = F[..., CENTRE:CENTRE + 1, :], F_prev[..., CENTRE:CENTRE + 1, :]
     out = np.multiply(c, F_prev[..., SUM:, :], out=out)
     out -= np.multiply(F[..., SUM:, :], c_prev, out=work)
-    if signs is not None:
-        out *= np.asarray(signs, dtype=out.dtype)
     return out
+
+
+def _correlate(x: np.ndarray, x_prev: np.ndarray,
+               signs: tuple[float, float, float]) -> np.ndarray:
+    weights = feature_weights(signs, x.dtype)
+    return correlate_features(block_features(x, weights=weights),
+                              block_features(x_prev, weights=weights))
 
 
 def _grid(values: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
@@ -114,9 +117,7 @@ def correlation(x: np.ndarray, x_prev: np.ndarray, sign: int) -> np.ndarray:
     numpy.ndarray
         Shape ``(..., 2m, 2n)``.
     """
-    m = correlate_features(block_features(x), block_features(x_prev),
-                           np.array([[sign], [1.0], [1.0]]))
-    return _grid(m[..., 0, :], x.shape)
+    return _grid(_correlate(x, x_prev, (sign, 1.0, 1.0))[..., 0, :], x.shape)
 
 
 def medulla_output(m: np.ndarray, sigmoid: str, out: np.ndarray | None = None) -> np.ndarray:
@@ -125,9 +126,9 @@ def medulla_output(m: np.ndarray, sigmoid: str, out: np.ndarray | None = None) -
     Computed as the identical ``tanh(m / 2) / 2`` (``tanh((m - 1) / 2) / 2``): three
     passes instead of seven, and finite for any ``m`` with no clipping.
     """
-    z = np.multiply(m, 0.5, out=out) if sigmoid == "exp(-m)" else np.subtract(m, 1.0, out=out)
+    z = np.multiply(m, 0.5, out=out)
     if sigmoid != "exp(-m)":
-        z *= 0.5
+        z -= 0.5
     np.tanh(z, out=z)
     z *= 0.5
     return z
@@ -143,6 +144,5 @@ def direction_potentials(
     direction ``theta_k + pi``; ``sign = -1`` flips it so that the vector points the
     way the object moves, with v positive upward.
     """
-    m = correlate_features(block_features(x), block_features(x_prev),
-                           np.array([[1.0], [sign], [sign]]))
+    m = _correlate(x, x_prev, (1.0, sign, sign))
     return _grid(m[..., 1, :], x.shape), _grid(m[..., 2, :], x.shape)
