@@ -434,7 +434,7 @@ def test_ctrl_c_mid_video_keeps_the_frames_processed(tmp_path: Path) -> None:
          "--mcap", str(mcap_path), "--set", "width=256", "--set", "height=256"],
         env={**os.environ, "CI": "1"}, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 60
-    while not list(tmp_path.glob(".long.csv.*.tmp")) and time.monotonic() < deadline:
+    while not list(tmp_path.glob(".afvnn-*.tmp")) and time.monotonic() < deadline:
         assert proc.poll() is None, proc.communicate()
         time.sleep(0.01)
     time.sleep(0.5)  # some frames

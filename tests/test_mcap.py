@@ -260,7 +260,7 @@ def test_sigkill_mid_run_leaves_no_file_claiming_completion(tmp_path: Path) -> N
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 60
     # Kill as soon as the temporary file exists: decoding has started.
-    while (not list(tmp_path.glob(".long.mcap.*.tmp")) and proc.poll() is None
+    while (not list(tmp_path.glob(".afvnn-*.tmp")) and proc.poll() is None
            and time.monotonic() < deadline):
         time.sleep(0.01)
     proc.send_signal(signal.SIGKILL)
@@ -270,7 +270,7 @@ def test_sigkill_mid_run_leaves_no_file_claiming_completion(tmp_path: Path) -> N
         assert read_mcap_metadata(target)["partial"] is False
     else:
         assert proc.returncode == -signal.SIGKILL
-    assert list(tmp_path.glob(".long.mcap.*.tmp")) or target.exists()
+    assert list(tmp_path.glob(".afvnn-*.tmp")) or target.exists()
 
 
 def test_reader_errors_are_one_line(tmp_path: Path) -> None:

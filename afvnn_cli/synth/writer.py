@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import contextlib
 import os
-import tempfile
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
 import cv2
 import numpy as np
 
+from afvnn_cli.atomic import resolve_target, temp_beside
 from afvnn_cli.errors import OutputError
 from afvnn_cli.labels import Labels, read_labels, write_labels
 
@@ -35,11 +35,10 @@ def write_video(path: str | os.PathLike[str], frames: Iterable[np.ndarray], fps:
     ext = path.suffix.lstrip(".").lower()
     if ext not in FORMATS:
         raise OutputError(f"{path}: video extension must be one of {', '.join(FORMATS)}")
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".tmp.{ext}",
-                                   dir=path.parent)
-    except OSError as exc:
-        raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from None
+    target, direct = resolve_target(path)
+    if direct:
+        raise OutputError(f"cannot write a video to a device or FIFO: {path}")
+    fd, tmp = temp_beside(target, f".tmp.{ext}")
     os.close(fd)
     writer = cv2.VideoWriter(tmp, cv2.VideoWriter_fourcc(*FORMATS[ext]), fps, size)
     count = 0
@@ -51,7 +50,7 @@ def write_video(path: str | os.PathLike[str], frames: Iterable[np.ndarray], fps:
             count += 1
         writer.release()
         os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
+        os.replace(tmp, target)
     except BaseException:
         writer.release()
         with contextlib.suppress(OSError):
