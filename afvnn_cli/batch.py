@@ -23,13 +23,14 @@ from pathlib import Path
 from typing import Any
 
 from afvnn_cli.cli.model_options import per_model_path
-from afvnn_cli.errors import AfvnnError, LabelsError, VideoError
+from afvnn_cli.errors import AfvnnError, LabelsError, VideoError, VideoTruncatedError
 from afvnn_cli.evaluation.metrics import VideoScore, score_video
 from afvnn_cli.evaluation.reports import merge_models, score_to_dict
+from afvnn_cli.frame_cache import ClipFrames, load_frames
 from afvnn_cli.labels import Labels
 from afvnn_cli.models import make_model
 from afvnn_cli.params import Params
-from afvnn_cli.pipeline import run_models
+from afvnn_cli.pipeline import frame_size, run_clip, run_models
 from afvnn_cli.writers.csv_writer import CSVWriter
 from afvnn_cli.writers.mcap_writer import MCAPWriter
 from afvnn_cli.writers.plot import MultiPlotWriter, PlotWriter
@@ -66,6 +67,8 @@ class VideoTask:
     truth: list[Region] | None = None  # shaded in the plot
     #: Parameter tables of the models other than afvnn (``params``), by name.
     tables: dict[str, Any] = field(default_factory=dict)
+    #: A frame-cache folder (:mod:`afvnn_cli.frame_cache`): decode once, re-runs read it.
+    cache: str | None = None
 
     def table(self, model: str) -> Any:
         """The parameter table of ``model`` (None: its defaults)."""
@@ -235,9 +238,13 @@ def evaluate_video(task: VideoTask, progress: Progress | None = None,
     try:
         written = task_outputs(task)
         models = [make_model(m, task.table(m)) for m in task.models]
-        # One decoder thread per video: batch parallelism is across videos (--jobs).
-        runs = run_models(task.path, models, _sinks(task, written), tick, decode_threads=1,
-                          decode_ahead=decode_ahead)
+        clip = _cached(task, frame_size(models))
+        if clip is not None:
+            runs = run_clip(clip, models, _sinks(task, written), tick)
+        else:
+            # One decoder thread per video: batch parallelism is across videos (--jobs).
+            runs = run_models(task.path, models, _sinks(task, written), tick, decode_threads=1,
+                              decode_ahead=decode_ahead)
     except AfvnnError as exc:
         error = str(exc)
     except OSError as exc:
@@ -258,6 +265,20 @@ def evaluate_video(task: VideoTask, progress: Progress | None = None,
         result.seconds = seconds
         result.error = result.error or error
     return results
+
+
+def _cached(task: VideoTask, size: tuple[int, int]) -> ClipFrames | None:
+    """The task's frames from its cache, or None: no cache, or a video decoding fails on.
+
+    A video that cannot be decoded whole is never cached; it runs the uncached way,
+    which keeps the frames before the damage and reports it as without a cache.
+    """
+    if task.cache is None:
+        return None
+    try:
+        return load_frames(task.path, size=size, cache_dir=task.cache, decode_threads=1)
+    except (VideoError, VideoTruncatedError):
+        return None
 
 
 def source_stat(path: str | os.PathLike[str]) -> dict[str, int] | None:

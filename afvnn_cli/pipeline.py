@@ -28,6 +28,8 @@ from afvnn_cli.writers.base import RunInfo, Sink
 if TYPE_CHECKING:
     import pandas as pd
 
+    from afvnn_cli.frame_cache import ClipFrames
+
 Progress = Callable[[int, "int | None"], None]
 
 
@@ -197,32 +199,10 @@ def run_models(
     ParamError
         The models ask for different frame sizes.
     """
-    if not models:
-        raise ValueError("run_models needs at least one model")
-    if sinks_per_model is None:
-        sinks_per_model = [() for _ in models]
-    if len(sinks_per_model) != len(models):
-        raise ValueError("run_models needs one sink list per model")
-    sizes = {m.name: (m.params.width, m.params.height) for m in models}
-    if len(set(sizes.values())) > 1:
-        got = ", ".join(f"{name} {w}x{h}" for name, (w, h) in sizes.items())
-        raise ParamError(f"models read the video once and must share the frame size; got {got}")
-    video = VideoSource(source, next(iter(sizes.values())), decode_threads)
-    infos = [
-        RunInfo(
-            source=video.name,
-            fps=video.fps,
-            width=video.input_width,
-            height=video.input_height,
-            frame_count=video.frame_count,
-            model=m.name,
-            params=m.params.to_dict(),
-            columns=_columns(m),
-            debug_columns=m.debug_columns,
-            version=__version__,
-        )
-        for m in models
-    ]
+    sinks_per_model = _sinks(models, sinks_per_model)
+    video = VideoSource(source, frame_size(models), decode_threads)
+    infos = _infos(video.name, video.fps, video.input_width, video.input_height,
+                   video.frame_count, models)
     # Decode on a reader thread, overlapping the models; closing joins it. The reader
     # decodes and converts to gray, the resize runs here (the split measured fastest,
     # docs/performance.md); two images ahead bound the queue's memory for large frames.
@@ -235,6 +215,77 @@ def run_models(
     finally:
         it.close()
         images.close()
+
+
+def run_clip(
+    clip: ClipFrames,
+    models: Sequence[Model],
+    sinks_per_model: Sequence[Sequence[Sink]] | None = None,
+    progress: Progress | None = None,
+) -> list[RunResult]:
+    """As :func:`run_models`, over a clip's already decoded frames (:mod:`afvnn_cli.frame_cache`).
+
+    The results equal those of :func:`run_models` on the clip's video.
+
+    Raises
+    ------
+    ParamError
+        The models ask for a frame size other than the clip's, or different sizes.
+    """
+    size = frame_size(models)
+    got = (clip.frames.shape[2], clip.frames.shape[1])
+    if size != got:
+        raise ParamError(f"the clip's frames are {got[0]}x{got[1]}, the models read "
+                         f"{size[0]}x{size[1]}")
+    infos = _infos(clip.name, clip.fps, clip.input_width, clip.input_height,
+                   clip.frame_count, models)
+    frames = (Frame(i, clip.time_of(i), image) for i, image in enumerate(clip.frames))
+    return run_frames_multi(frames, infos, models, _sinks(models, sinks_per_model), progress)
+
+
+def frame_size(models: Sequence[Model]) -> tuple[int, int]:
+    """The (width, height) every model reads.
+
+    Raises
+    ------
+    ParamError
+        The models ask for different frame sizes: they read the video once.
+    """
+    if not models:
+        raise ValueError("a run needs at least one model")
+    sizes = {m.name: (m.params.width, m.params.height) for m in models}
+    if len(set(sizes.values())) > 1:
+        got = ", ".join(f"{name} {w}x{h}" for name, (w, h) in sizes.items())
+        raise ParamError(f"models read the video once and must share the frame size; got {got}")
+    return next(iter(sizes.values()))
+
+
+def _sinks(models: Sequence[Model], sinks_per_model: Sequence[Sequence[Sink]] | None
+           ) -> Sequence[Sequence[Sink]]:
+    if sinks_per_model is None:
+        return [() for _ in models]
+    if len(sinks_per_model) != len(models):
+        raise ValueError("a run needs one sink list per model")
+    return sinks_per_model
+
+
+def _infos(name: str, fps: float | None, width: int, height: int, frame_count: int | None,
+           models: Sequence[Model]) -> list[RunInfo]:
+    return [
+        RunInfo(
+            source=name,
+            fps=fps,
+            width=width,
+            height=height,
+            frame_count=frame_count,
+            model=m.name,
+            params=m.params.to_dict(),
+            columns=_columns(m),
+            debug_columns=m.debug_columns,
+            version=__version__,
+        )
+        for m in models
+    ]
 
 
 def _chain(first: Frame, rest: Iterable[Frame]) -> Iterable[Frame]:

@@ -142,13 +142,18 @@ def _prepare_out(out_dir: str | None, outputs: tuple[str, ...]) -> Path | None:
         raise click.UsageError("--csv, --mcap and --plot need --out DIR")
     if not out_dir:
         return None
-    out = Path(out_dir)
+    return _prepare_dir(out_dir, "output directory")
+
+
+def _prepare_dir(folder: str, what: str) -> Path:
+    """``folder`` created if missing, and checked writable before any work."""
+    path = Path(folder)
     try:
-        out.mkdir(parents=True, exist_ok=True)
+        path.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise OutputError(f"cannot create output directory {out}: {exc.strerror or exc}") from None
-    check_writable(out / "probe")
-    return out
+        raise OutputError(f"cannot create {what} {path}: {exc.strerror or exc}") from None
+    check_writable(path / "probe")
+    return path
 
 
 def _entries(folder: str, labels_path: str) -> list[Entry]:
@@ -219,6 +224,10 @@ def _document(entries: list[Entry], results: dict[str, list[VideoResult]],
                    "not run again.")
 @click.option("--baseline", "baseline_path", type=click.Path(dir_okay=False),
               help="Earlier --json results: exit 1 if any success drops or a false alarm is new.")
+@click.option("--cache", "cache_dir", type=click.Path(file_okay=False),
+              help="Frame-cache folder (created if missing): each video's decoded gray frames "
+                   "at the retina size are kept there, so a re-run over the same videos does "
+                   "not decode them again; an edited video (size, mtime) is decoded afresh.")
 @click.option("--tolerance", type=click.IntRange(min=0), default=0, show_default=True,
               help="Frames an alarm may start or end outside a true region.")
 @click.option("--executor", type=click.Choice(EXECUTORS), default="local", show_default=True,
@@ -234,8 +243,9 @@ def batch(ctx: click.Context, folder: str, labels_path: str, out_dir: str | None
           jobs: int | None, params_file: str | None, assignments: tuple[str, ...],
           model_names: list[str], lgmd_params_file: str | None, csv_out: bool,
           mcap_out: bool, plot_out: bool, junit_path: str | None, markdown_path: str | None,
-          json_path: str | None, resume: bool, baseline_path: str | None, tolerance: int,
-          executor: str, scheduler: str | None, dashboard: bool, quiet: bool) -> None:
+          json_path: str | None, resume: bool, baseline_path: str | None,
+          cache_dir: str | None, tolerance: int, executor: str, scheduler: str | None,
+          dashboard: bool, quiet: bool) -> None:
     """Run detection over every video under FOLDER and score it against --labels.
 
     Videos are found by extension, recursively, and matched to the labels by file
@@ -264,12 +274,13 @@ def batch(ctx: click.Context, folder: str, labels_path: str, out_dir: str | None
     outputs = tuple(k for k, on in (("csv", csv_out), ("mcap", mcap_out), ("plot", plot_out))
                     if on)
     out = _prepare_out(out_dir, outputs)
+    cache = str(_prepare_dir(cache_dir, "cache folder")) if cache_dir else None
     entries = _entries(folder, labels_path)
     runnable = [e for e in entries if e.path is not None]
     stems = output_stems([e.name for e in runnable], out) if out and outputs else {}
     extra = {m: t for m, t in tables.items() if m != "afvnn"}
     tasks = {e.name: VideoTask(e.name, str(e.path), params, stems.get(e.name), outputs,
-                               tuple(model_names), e.truth, extra) for e in runnable}
+                               tuple(model_names), e.truth, extra, cache) for e in runnable}
     settings = run_settings(model_names, tables)
     results: dict[str, list[VideoResult]] = {}
     if resume and json_path and Path(json_path).exists():
