@@ -9,8 +9,9 @@ nanoseconds (``log_time = publish_time = round(time_s * 1e9)``):
     columns) followed by the model's debug columns.
 ``/afvnn/alarm``
     Alarm state changes only. An "on" message at the first alarmed frame of a
-    region (``end_frame`` null), an "off" message at the first frame after it
-    with the region's ``start_frame``/``end_frame``. A region still open when the
+    region (without ``end_frame``/``end_time_s``: the end is not known yet), an
+    "off" message at the first frame after it with the region's
+    ``start_frame``/``end_frame``. A region still open when the
     run closes gets its "off" message at the last frame, with ``at_end`` true.
 ``/afvnn/frame`` (``frames=True``)
     The model-size gray input frame as ``foxglove.RawImage`` (``mono8``).
@@ -19,11 +20,18 @@ A metadata record named ``afvnn`` holds the run: source name, fps, size, frame
 counts, model, version, columns, each effective parameter as a JSON string under
 ``param.<key>``, and ``partial`` (``"true"`` when the run stopped early).
 
+Schemas follow Foxglove's JSON Schema dialect: every field has ONE type name
+(``number``, ``integer``, ``boolean``, ``string``, or a nested ``object``).
+Foxglove (and Lichtblick) reject a union such as ``["number", "null"]`` and
+drop the whole topic, so a union is never written (``tests/foxglove_rule.py``
+checks every schema; ``tests/foxglove_check.js`` reads the file in Node).
+
 Non-finite floats: the model promises finite values, but one bad frame must not
 make the whole file unreadable to strict JSON parsers, so NaN and +-inf are
-written as ``null`` and every float field's schema allows ``null``. (The CSV
-writes them as ``nan``/``inf``; :func:`afvnn_cli.mcap_reader.read_mcap` reads
-``null`` back as NaN.)
+written as ``null``. The float fields are therefore not ``required``: a
+``null`` stands for a value that is absent, and Foxglove plots it as a gap.
+(The CSV writes them as ``nan``/``inf``; :func:`afvnn_cli.mcap_reader.read_mcap`
+reads ``null`` back as NaN.)
 
 The file lives under a temporary name beside the target until :meth:`close`
 finishes the summary and index; a killed run therefore leaves no file at the
@@ -51,9 +59,8 @@ FRAME_TOPIC = "/afvnn/frame"
 METADATA_NAME = "afvnn"
 FRAME_ID = "afvnn_input"
 
-_FLOAT = {"type": ["number", "null"]}
+_FLOAT = {"type": "number", "description": "null when not finite"}
 _INT = {"type": "integer"}
-_OPEN_INT = {"type": ["integer", "null"]}
 
 ALARM_SCHEMA: dict[str, Any] = {
     "$schema": "https://json-schema.org/draft/2020-12/schema",
@@ -66,12 +73,11 @@ ALARM_SCHEMA: dict[str, Any] = {
         "alarm": {"type": "boolean", "description": "the new state"},
         "start_frame": _INT,
         "start_time_s": _FLOAT,
-        "end_frame": {**_OPEN_INT, "description": "last alarmed frame; null while on"},
-        "end_time_s": _FLOAT,
+        "end_frame": {**_INT, "description": "last alarmed frame; absent while on"},
+        "end_time_s": {"type": "number", "description": "absent while on"},
         "at_end": {"type": "boolean", "description": "region cut by the end of the run"},
     },
-    "required": ["frame", "time_s", "alarm", "start_frame", "start_time_s", "end_frame",
-                 "end_time_s", "at_end"],
+    "required": ["frame", "time_s", "alarm", "start_frame", "start_time_s", "at_end"],
     "additionalProperties": False,
 }
 
@@ -82,9 +88,9 @@ _TIME = {
         "sec": {"type": "integer", "minimum": 0},
         "nsec": {"type": "integer", "minimum": 0, "maximum": 999999999},
     },
-    "required": ["sec", "nsec"],
 }
 
+#: Field for field the canonical schema of ``@foxglove/schemas`` (tests/test_foxglove.py).
 RAW_IMAGE_SCHEMA: dict[str, Any] = {
     "$schema": "https://json-schema.org/draft/2020-12/schema",
     "title": "foxglove.RawImage",
@@ -134,7 +140,8 @@ def signals_schema(record: dict[str, Any], model: str) -> dict[str, Any]:
         "description": "Per-frame AFVNN/AVCDM signals (CSV columns, then debug columns).",
         "type": "object",
         "properties": {k: _field_schema(v) for k, v in record.items()},
-        "required": list(record),
+        # A float may be null (not finite), which its single type name does not allow.
+        "required": [k for k, v in record.items() if _field_schema(v) is not _FLOAT],
         "additionalProperties": False,
     }
 
@@ -233,16 +240,18 @@ class MCAPWriter:
 
     def _alarm_message(self, at: dict[str, Any], start: dict[str, Any],
                        end: dict[str, Any] | None, at_end: bool) -> None:
-        self._add(self._alarm, at["time_s"], {
+        message = {
             "frame": at["frame"],
             "time_s": finite(at["time_s"]),
             "alarm": end is None,
             "start_frame": start["frame"],
             "start_time_s": finite(start["time_s"]),
-            "end_frame": None if end is None else end["frame"],
-            "end_time_s": None if end is None else finite(end["time_s"]),
             "at_end": at_end,
-        }, at["frame"])
+        }
+        if end is not None:
+            message["end_frame"] = end["frame"]
+            message["end_time_s"] = finite(end["time_s"])
+        self._add(self._alarm, at["time_s"], message, at["frame"])
 
     def _raw_image(self, frame: np.ndarray, time_s: float) -> dict[str, Any]:
         img = np.ascontiguousarray(frame, dtype=np.uint8)
