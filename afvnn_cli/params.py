@@ -126,12 +126,41 @@ class Params(ParamTable):
     alarm_rule: str = _p(
         "direction-and-spikes", "Eq. (17): C = I_D and I_P as printed; 'spikes': C = I_P "
         "alone; 'direction-or-expansion': C = (I_D or I_E) and I_P, I_E = the block "
-        "directions point outward (an image expanding anywhere in the view)",
-        choices=("direction-and-spikes", "spikes", "direction-or-expansion"))
+        "directions point outward (an image expanding anywhere in the view); "
+        "'time-to-contact': C = the growth of sum M gives a time to contact <= ttc_threshold "
+        "while the view expands (docs/model.md)",
+        choices=("direction-and-spikes", "spikes", "direction-or-expansion", "time-to-contact"))
     expansion_threshold: float = _p(
         0.5, "I_E = 1 when the expansion index (mean outward cosine of the block directions, "
         "[-1, 1]) exceeds this; used by alarm_rule 'direction-or-expansion'", lo=0, hi=1,
         hi_open=True)
+    ttc_threshold: float = _p(
+        0.8, "alarm_rule 'time-to-contact': alarm while the estimated time to contact "
+        "n / g is at most this, seconds", lo=0, hi=60, lo_open=True)
+    ttc_exponent: float = _p(
+        3.5, "n of sum M ~ (time to contact)^-n, measured on constant-speed approaches "
+        "(docs/model.md); time to contact = n / g", lo=0, hi=20, lo_open=True)
+    growth_window: float = _p(
+        0.3, "Span of the least-squares slope g = d ln(sum M+ + growth_floor) / dt, seconds "
+        "(at least 2 frames)", lo=0, hi=10, lo_open=True)
+    growth_floor: float = _p(
+        0.05, "Added to sum M+ before the log, so that a near-zero sum gives no growth",
+        lo=0, hi=1000, lo_open=True)
+    ttc_min_level: float = _p(
+        0.2, "alarm_rule 'time-to-contact': sum M must be at least this (an object big "
+        "enough to act on)", lo=0, hi=1000)
+    ttc_expansion_gate: float = _p(
+        0.0, "alarm_rule 'time-to-contact': the expansion index must exceed this; -1 "
+        "switches the gate off", lo=-1, hi=1, hi_open=True)
+    ttc_persist: float = _p(
+        0.1, "alarm_rule 'time-to-contact': the cue must hold this long, seconds (at "
+        "least 1 frame)", lo=0, hi=10)
+    windows: str = _p(
+        "frames", "Units of l, S_p, N_p: 'frames' as the paper, or 'seconds': counted at "
+        "reference_fps and rescaled to the video's frame rate", choices=("frames", "seconds"))
+    reference_fps: float = _p(
+        30.0, "Frame rate at which l, S_p, N_p count with windows 'seconds', and the rate "
+        "assumed for a source that reports none", lo=0, hi=10000, lo_open=True)
     spike_at_zero: bool = _p(False, "Eq. (10): whether Y_lob = 0 = threshold counts as a spike")
     precision: str = _p(
         "float32", "Array precision of the retina, lamina and medulla (the lobula and AVCDM "

@@ -116,6 +116,11 @@ def run_frames_multi(
             for sink in sinks:
                 sink.open(info)
                 mine.append(sink)
+        for model, info in zip(models, infos, strict=True):
+            # A model whose windows run in seconds needs the source's frame rate.
+            set_frame_rate = getattr(model, "set_frame_rate", None)
+            if set_frame_rate is not None:
+                set_frame_rate(info.fps)
         start = time.perf_counter()
         try:
             lanes = list(zip(models, keys, stores, opened, strict=True))

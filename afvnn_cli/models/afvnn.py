@@ -6,6 +6,13 @@ import numpy as np
 
 from afvnn_cli.avcdm.alarm import SpikeWindow, collision_alarm, direction_indicator
 from afvnn_cli.avcdm.direction import DirectionBlocks, block_centres, expansion_index
+from afvnn_cli.avcdm.looming import (
+    GrowthRate,
+    Persistence,
+    slope_span,
+    time_to_contact,
+    window_frames,
+)
 from afvnn_cli.avcdm.spiking import AdaptiveThreshold
 from afvnn_cli.core.network import AFVNN
 from afvnn_cli.params import Params
@@ -34,17 +41,41 @@ class AFVNNModel:
         "direction_block",
     )
 
+    #: Per-frame values of alarm_rule 'time-to-contact', for MCAP; only when it is on.
+    looming_columns = ("growth_rate", "time_to_contact", "expansion_index")
+
     def __init__(self, params: Params | None = None, batch: int = 1):
         self.params = params or Params()
         self.batch = batch
+        self._fps: float | None = None
+        if self.params.alarm_rule == "time-to-contact":
+            self.debug_columns = (*type(self).debug_columns, *self.looming_columns)
+        self.reset()
+
+    def set_frame_rate(self, fps: float | None) -> None:
+        """The source's frame rate, for windows in seconds; None: ``reference_fps``.
+
+        Called before the first frame; it resets the model.
+        """
+        self._fps = fps
         self.reset()
 
     def reset(self) -> None:
         P = self.params
+        fps = self._fps or P.reference_fps
+        l, lam, S_p, N_p = P.l, P.lam, P.S_p, P.N_p
+        if P.windows == "seconds":
+            # Same spans in seconds as at reference_fps; lambda shrinks as l grows, so
+            # the history weights keep their shape (and lambda*l < 1 still holds).
+            l, S_p, N_p = (window_frames(n / P.reference_fps, fps) for n in (l, S_p, N_p))
+            lam = P.lam * P.l / l
         self.network = AFVNN(P, self.batch)
-        self.threshold = AdaptiveThreshold(P.l, P.lam, P.tau, P.eps, P.spike_at_zero, self.batch)
+        self.threshold = AdaptiveThreshold(l, lam, P.tau, P.eps, P.spike_at_zero, self.batch)
         self.direction = DirectionBlocks(P.A_l, P.B_l, P.dt, P.shunting, P.direction_input)
-        self.window = SpikeWindow(P.S_p, P.N_p, self.batch)
+        self.window = SpikeWindow(S_p, N_p, self.batch)
+        self.growth = GrowthRate(slope_span(P.growth_window, fps), fps,
+                                 P.growth_floor, self.batch)
+        self.persistence = Persistence(window_frames(P.ttc_persist, fps), self.batch)
 
     def step(self, frames: np.ndarray) -> dict[str, np.ndarray]:
         """One frame per stream, ``(B, H, W)``, to the record of each stream."""
@@ -54,13 +85,22 @@ class AFVNNModel:
         x_h, x_v, block = self.direction.step(out.m2)  # Eq. (13), (14)
         i_d = direction_indicator(x_h, x_v)  # Eq. (15)
         i_p = self.window.step(spike)  # Eq. (16)
-        i_e = None
-        if self.params.alarm_rule == "direction-or-expansion":
+        P = self.params
+        i_e = expansion = None
+        if P.alarm_rule in ("direction-or-expansion", "time-to-contact"):
             centres = block_centres(*out.m2.shape[-2:])
-            i_e = expansion_index(self.direction.potentials, centres) > (
-                self.params.expansion_threshold)
+            expansion = expansion_index(self.direction.potentials, centres)
+            i_e = expansion > P.expansion_threshold
+        if P.alarm_rule == "time-to-contact":
+            g = self.growth.step(out.medulla_sum)
+            ttc = time_to_contact(g, P.ttc_exponent)
+            i_t = ((ttc <= P.ttc_threshold) & (out.medulla_sum >= P.ttc_min_level)
+                   & (expansion > P.ttc_expansion_gate))
+            alarm = self.persistence.step(i_t)
+        else:
+            alarm = collision_alarm(i_d, i_p, P.alarm_rule, i_e)
         drive = out.lobula_drive
-        return {
+        record = {
             "membrane_potential": y.copy(),
             "threshold": sigma,
             "spike": spike.astype(np.int64),
@@ -68,11 +108,14 @@ class AFVNNModel:
             "direction_v": x_v,
             "direction_ok": i_d.astype(np.int64),
             "spike_ok": i_p.astype(np.int64),
-            "alarm": collision_alarm(i_d, i_p, self.params.alarm_rule, i_e).astype(np.int64),
+            "alarm": alarm.astype(np.int64),
             "lobula_input": drive,
-            "lobula_input_norm": drive / (self.params.A_P + np.abs(drive)),
+            "lobula_input_norm": drive / (P.A_P + np.abs(drive)),
             "medulla_sum": out.medulla_sum.copy(),
             "relative_change": y_hat,
             "history_mean": y_bar,
             "direction_block": block.astype(np.int64),
         }
+        if P.alarm_rule == "time-to-contact":
+            record.update(growth_rate=g, time_to_contact=ttc, expansion_index=expansion)
+        return record

@@ -1,0 +1,86 @@
+"""Time to contact from the growth of the medulla's summed output (ours, not in the paper).
+
+An object approaching at constant speed subtends an angle ``theta ~ 1 / (t_c - t)``;
+whatever its size and contrast, its relative growth rate ``d ln theta / dt`` is the
+inverse time to contact (Lee's tau). The medulla's summed output grows as a power of
+it, ``sum M ~ (t_c - t)^-n`` (``n`` about 3.5 on constant-speed approaches, because the
+correlator is steeply speed-tuned: docs/model.md), so
+
+    g = d ln(sum M) / dt = n / (t_c - t),   time to contact = n / g.
+
+A scale factor of ``sum M`` (object size, contrast, the luminance scale) drops out of
+the logarithm's slope; that is why this cue transfers between clips where a threshold
+on the membrane potential does not.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def window_frames(seconds: float, fps: float, least: int = 1) -> int:
+    """Frames needed to cover ``seconds`` at ``fps`` (rounded up), at least ``least``."""
+    return max(least, math.ceil(seconds * fps - 1e-9))
+
+
+def slope_span(seconds: float, fps: float) -> int:
+    """Frame instants a slope over ``seconds`` spans: its frames plus one, at least 2."""
+    return max(2, round(seconds * fps) + 1)
+
+
+class GrowthRate:
+    """``g = d ln(max(sum M, 0) + floor) / dt``: least-squares slope over the last frames.
+
+    The slope of a straight line fitted to the last ``span`` log values, times the
+    frame rate, so ``g`` is per second. Until ``span`` frames have been seen it is 0.
+    ``floor`` keeps a near-zero sum, where the log is all noise, from reading as growth.
+
+    Examples
+    --------
+    >>> g = GrowthRate(span=3, fps=10.0, floor=1e-12)
+    >>> [round(float(g.step(np.array([np.e ** k]))[0]), 6) for k in range(4)]
+    [0.0, 0.0, 10.0, 10.0]
+    """
+
+    def __init__(self, span: int, fps: float, floor: float, batch: int = 1):
+        if span < 2:
+            raise ValueError(f"the growth slope needs at least 2 frames, got {span}")
+        t = np.arange(span, dtype=np.float64) - (span - 1) / 2
+        # Oldest first in the ring's logical order; the weights of an LS slope.
+        self._weights = t / (t @ t) * fps
+        self._logs = np.zeros((span, batch))
+        self._floor = floor
+        self._seen = 0
+
+    def step(self, medulla_sum: np.ndarray) -> np.ndarray:
+        """Feed ``sum M`` per stream, shape ``(B,)``; returns ``g`` in 1/s, shape ``(B,)``."""
+        self._logs = np.roll(self._logs, -1, axis=0)
+        self._logs[-1] = np.log(np.maximum(medulla_sum, 0.0) + self._floor)
+        self._seen += 1
+        if self._seen < len(self._logs):
+            return np.zeros(self._logs.shape[1])
+        return self._weights @ self._logs
+
+
+#: The time to contact reported where the sum does not grow, seconds: "not approaching",
+#: finite so that every per-frame value stays a plottable number.
+NO_CONTACT = 1000.0
+
+
+def time_to_contact(g: np.ndarray, exponent: float) -> np.ndarray:
+    """``n / g`` in seconds, at most :data:`NO_CONTACT` (also where ``g <= 0``)."""
+    return exponent / np.maximum(g, exponent / NO_CONTACT)
+
+
+class Persistence:
+    """True where a condition has held for the last ``span`` frames in a row."""
+
+    def __init__(self, span: int, batch: int = 1):
+        self.span = span
+        self._run = np.zeros(batch, dtype=np.int64)
+
+    def step(self, condition: np.ndarray) -> np.ndarray:
+        self._run = np.where(condition, self._run + 1, 0)
+        return self._run >= self.span

@@ -1,0 +1,117 @@
+"""The time-to-contact cue (alarm_rule 'time-to-contact') and windows in seconds."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import looming_frames
+
+from afvnn_cli.avcdm.looming import (
+    NO_CONTACT,
+    GrowthRate,
+    Persistence,
+    slope_span,
+    time_to_contact,
+    window_frames,
+)
+from afvnn_cli.models.afvnn import AFVNNModel
+from afvnn_cli.params import Params
+
+
+def _run(model: AFVNNModel, frames: list[np.ndarray], fps: float | None) -> dict[str, np.ndarray]:
+    model.set_frame_rate(fps)
+    rows = [model.step(f[None]) for f in frames]
+    return {k: np.concatenate([r[k] for r in rows]) for k in rows[0]}
+
+
+def test_growth_rate_of_a_power_law_gives_the_time_to_contact() -> None:
+    # sum M = (t_c - t)^-n: g = n / (t_c - t) exactly for a straight log; the LS slope over
+    # a short span of the convex log lags a little, so allow 5 %.
+    fps, n, contact = 30.0, 3.5, 3.0
+    g = GrowthRate(span=slope_span(0.1, fps), fps=fps, floor=1e-12)
+    times = np.arange(0, 2.9, 1 / fps)
+    estimates = []
+    for t in times:
+        rate = g.step(np.array([(contact - t) ** -n]))
+        estimates.append(float(time_to_contact(rate, n)[0]))
+    # The LS slope over the last 4 instants is centred 1.5 frames back.
+    true_ttc = contact - (times - 1.5 / fps)
+    assert np.allclose(estimates[3:], true_ttc[3:], rtol=0.05)
+
+
+def test_growth_rate_is_zero_until_the_span_is_full_and_ignores_scale() -> None:
+    a, b = GrowthRate(4, 25.0, 0.05), GrowthRate(4, 25.0, 0.05 * 7)
+    seq = [0.1, 0.3, 0.9, 2.7, 8.1]
+    ga = [float(a.step(np.array([v]))[0]) for v in seq]
+    gb = [float(b.step(np.array([7 * v]))[0]) for v in seq]
+    assert ga[:3] == [0.0, 0.0, 0.0] and ga[3] > 0
+    # Scaling the sum and its floor together leaves the log slope unchanged.
+    assert np.allclose(ga, gb)
+
+
+def test_negative_sums_read_as_zero_and_no_growth_means_no_contact() -> None:
+    g = GrowthRate(3, 30.0, 0.05)
+    rates = [g.step(np.array([v])) for v in (-5.0, -1.0, -0.5, 0.0)]
+    assert np.allclose([float(r[0]) for r in rates], 0.0, atol=1e-12)
+    ttc = time_to_contact(np.array([0.0, -3.0, 7.0]), 3.5)
+    assert ttc.tolist() == [NO_CONTACT, NO_CONTACT, 0.5]
+
+
+def test_persistence_counts_consecutive_frames() -> None:
+    p = Persistence(3)
+    seq = [1, 1, 0, 1, 1, 1, 1, 0]
+    assert [bool(p.step(np.array([bool(v)]))[0]) for v in seq] == [
+        False, False, False, False, False, True, True, False]
+
+
+@pytest.mark.parametrize(("seconds", "fps", "frames"), [(0.1, 30.0, 3), (0.1, 25.0, 3),
+                                                        (0.1, 20.0, 2), (0.0, 30.0, 1)])
+def test_window_frames_cover_the_span(seconds: float, fps: float, frames: int) -> None:
+    assert window_frames(seconds, fps) == frames
+
+
+def test_time_to_contact_alarms_before_contact_where_the_paper_rule_does_not() -> None:
+    frames = looming_frames(n=40, contact=36)
+    paper = _run(AFVNNModel(Params()), frames, 25.0)
+    cue = _run(AFVNNModel(Params(alarm_rule="time-to-contact")), frames, 25.0)
+    first = np.flatnonzero(cue["alarm"])
+    assert len(first) and first[0] <= 36 - 3, cue["alarm"]
+    assert not paper["alarm"][:36 - 3].any()
+    assert np.all(np.isfinite(cue["time_to_contact"]))
+    assert cue["time_to_contact"][first[0]] <= 0.8
+
+
+def test_time_to_contact_is_silent_on_a_static_scene() -> None:
+    still = [looming_frames(n=1)[0]] * 30
+    out = _run(AFVNNModel(Params(alarm_rule="time-to-contact")), still, 30.0)
+    assert not out["alarm"].any()
+    assert np.allclose(out["growth_rate"], 0.0, atol=1e-12)
+    assert np.all(out["time_to_contact"] == NO_CONTACT)
+
+
+def test_new_options_change_nothing_while_off() -> None:
+    frames = looming_frames(n=40, contact=36)
+    base = _run(AFVNNModel(Params()), frames, 25.0)
+    # Every cue parameter moved, but alarm_rule is the paper's: same records, same columns.
+    moved = Params(ttc_threshold=5.0, ttc_exponent=1.0, growth_window=1.0, growth_floor=1.0,
+                   ttc_min_level=0.0, ttc_expansion_gate=-1.0, ttc_persist=0.0,
+                   reference_fps=60.0)
+    other = _run(AFVNNModel(moved), frames, 25.0)
+    assert AFVNNModel(moved).debug_columns == AFVNNModel(Params()).debug_columns
+    assert base.keys() == other.keys()
+    for key in base:
+        assert np.array_equal(base[key], other[key]), key
+    # windows 'seconds' at the reference rate is windows 'frames'.
+    secs = _run(AFVNNModel(Params(windows="seconds", reference_fps=25.0)), frames, 25.0)
+    for key in base:
+        assert np.array_equal(base[key], secs[key]), key
+
+
+def test_windows_in_seconds_rescale_l_S_p_N_p_to_the_video() -> None:
+    m = AFVNNModel(Params(windows="seconds", reference_fps=30.0))
+    m.set_frame_rate(60.0)
+    # Eq. (16) sums S_p + 1 frames; at twice the rate S_p = 16 and N_p = 10.
+    assert m.window.window.shape[0] == 2 * 8 + 1
+    assert m.window.N_p == 10
+    m.set_frame_rate(None)  # no fps: counted at reference_fps, as the paper
+    assert m.window.window.shape[0] == 8 + 1 and m.window.N_p == 5
