@@ -8,12 +8,14 @@ from pathlib import Path
 from typing import Any
 
 import click
+from click.core import ParameterSource
 from rich.table import Table
 
 from afvnn_cli.cli.common import console
 from afvnn_cli.errors import OutputError
 from afvnn_cli.synth import SCENARIOS, SynthError, render, scenario
 from afvnn_cli.synth.spec import describe
+from afvnn_cli.synth.suite import SUITES, Entry, suite
 from afvnn_cli.synth.writer import FORMATS, update_labels, write_video
 
 
@@ -79,6 +81,11 @@ def _region_text(regions: list[tuple[int, int]]) -> str:
     return "collision " + ", ".join(f"{a}-{b}" for a, b in regions)
 
 
+_FIXED_BY_SUITE = {"--scenario": "names", "--name": "stem", "--size": "size_text",
+                   "--fps": "fps", "--frames": "frames"}
+"""Options a suite fixes per clip (flag -> click parameter name)."""
+
+
 @click.command()
 @click.argument("outdir", required=False)
 @click.option("-s", "--scenario", "names", multiple=True, metavar="NAME",
@@ -97,38 +104,53 @@ def _region_text(regions: list[tuple[int, int]]) -> str:
 @click.option("--set", "assignments", multiple=True, metavar="KEY=VALUE",
               help="Scenario parameter (repeatable); applies to every chosen scenario that "
                    "has it. See --list.")
+@click.option("--suite", "suite_name", metavar="NAME",
+              help=f"Render a named suite instead ({', '.join(SUITES)}): each clip has its "
+                   "own scenario, size, fps and length (see docs/stimuli.md).")
 @click.option("--list", "list_", is_flag=True, help="List scenarios and their parameters.")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
 def synth(outdir: str | None, names: tuple[str, ...], stem: str | None, seed: int,
           size_text: str, fps: float, frames: int, fmt: str, assignments: tuple[str, ...],
-          list_: bool, quiet: bool) -> None:
+          suite_name: str | None, list_: bool, quiet: bool) -> None:
     """Render synthetic stimuli into OUTDIR, one video per scenario, plus labels.csv.
 
     Approaches are labelled from the frame where the image's relative expansion
     rate reaches label_rate (1/s by default: time to contact <= 1 s) to the contact
-    frame; negatives get an empty row. labels.csv is merged with an existing one.
-    See docs/stimuli.md.
+    frame (ttc-* and ego-* scenarios: where the image edge's speed reaches
+    label_speed); negatives get an empty row. labels.csv is merged with an existing
+    one. --suite approach renders the constant-speed approaches and their negatives
+    at 30 and 60 fps; --suite all adds the classic scenarios. See docs/stimuli.md.
     """
     if list_:
         print_list()
         return
     if outdir is None:
         raise click.UsageError("missing argument OUTDIR")
-    chosen = list(dict.fromkeys(names)) or list(SCENARIOS)
-    for name in chosen:
-        scenario(name)
-    if stem is not None and (len(chosen) != 1 or not stem or Path(stem).name != stem):
-        raise SynthError("--name needs exactly one --scenario and a plain file name")
-    size = parse_size(size_text)
-    sets = parse_sets(assignments, chosen)
+    if suite_name is not None:
+        ctx = click.get_current_context()
+        fixed = [flag for flag, dest in _FIXED_BY_SUITE.items()
+                 if ctx.get_parameter_source(dest) is not ParameterSource.DEFAULT]
+        if fixed:
+            raise SynthError(f"--suite sets each clip's own {', '.join(fixed)}")
+        entries = list(suite(suite_name))
+    else:
+        chosen = list(dict.fromkeys(names)) or list(SCENARIOS)
+        for name in chosen:
+            scenario(name)
+        if stem is not None and (len(chosen) != 1 or not stem or Path(stem).name != stem):
+            raise SynthError("--name needs exactly one --scenario and a plain file name")
+        size = parse_size(size_text)
+        entries = [Entry(stem or name, name, size, fps, frames) for name in chosen]
+    sets = parse_sets(assignments, list(dict.fromkeys(e.scenario for e in entries)))
     # Render every clip lazily first, so any bad value fails before a file is written.
-    jobs: list[tuple[str, Any, list[tuple[int, int]]]] = []
-    for name in chosen:
-        stream, regions = render(name, size=size, frames=frames, fps=fps, seed=seed,
-                                 **sets[name])
-        jobs.append((f"{stem or name}.{fmt}", stream, regions))
+    jobs: list[tuple[str, Any, list[tuple[int, int]], Entry]] = []
+    for e in entries:
+        stream, regions = render(e.scenario, size=e.size, frames=e.frames, fps=e.fps,
+                                 seed=seed, **{**e.params, **sets[e.scenario]})
+        jobs.append((f"{e.stem}.{fmt}", stream, regions, e))
     out = prepare_outdir(outdir)
-    for filename, stream, regions in jobs:
+    for filename, stream, regions, e in jobs:
+        fps, size = e.fps, e.size
         count = write_video(out / filename, stream, fps, size)
         update_labels(out / "labels.csv", {filename: regions})
         if not quiet:

@@ -8,6 +8,10 @@ capsules), so an object's area and position are sub-pixel accurate.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Iterator
+
+import cv2
 import numpy as np
 
 
@@ -87,6 +91,26 @@ def background(rng: np.random.Generator, kind: str, height: int, width: int, lev
     if kind == "uniform":
         return np.full((height, width), level, np.float32)
     return np.float32(level) + np.float32(contrast) * noise_texture(rng, height, width, scale_px)
+
+
+def shake_shifts(rng: np.random.Generator, sigma: float, corr: float) -> Iterator[np.ndarray]:
+    """Endless (dx, dy) camera-shake shifts in pixels: AR(1) of std ``sigma``, correlation ``corr``.
+
+    Each shift is drawn when it is asked for, so a renderer that asks once per frame
+    before adding that frame's sensor noise keeps the random stream in one order.
+    """
+    shift = sigma * rng.standard_normal(2)
+    while True:
+        yield shift
+        shift = corr * shift + math.sqrt(1 - corr * corr) * sigma * rng.standard_normal(2)
+
+
+def shifted(image: np.ndarray, shift: np.ndarray) -> np.ndarray:
+    """``image`` moved by ``shift`` = (dx, dy) pixels, sub-pixel, edges reflected."""
+    m = np.float32([[1, 0, shift[0]], [0, 1, shift[1]]])
+    height, width = image.shape
+    return cv2.warpAffine(image, m, (width, height), flags=cv2.INTER_LINEAR,
+                          borderMode=cv2.BORDER_REFLECT)
 
 
 def finish(image: np.ndarray, rng: np.random.Generator, noise: float) -> np.ndarray:

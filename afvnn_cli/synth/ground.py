@@ -20,7 +20,16 @@ import numpy as np
 
 from afvnn_cli.synth.approach import Approach, contact_frame, half_size
 from afvnn_cli.synth.base import Textured, textured_background
-from afvnn_cli.synth.draw import disc, finish, grid, noise_texture, paint, rect
+from afvnn_cli.synth.draw import (
+    disc,
+    finish,
+    grid,
+    noise_texture,
+    paint,
+    rect,
+    shake_shifts,
+    shifted,
+)
 from afvnn_cli.synth.spec import Clip, param
 
 _TILE = 256  # pixels of the periodic texture tile laid on the ground
@@ -43,10 +52,9 @@ class Ground:
 
 
 @dataclass(frozen=True)
-class GroundApproach(Ground, Approach, Textured):
-    """The paper's robot setting: a ball rolls toward a low camera over a floor texture."""
+class Ball(Ground, Textured):
+    """A shaded ball on the floor of a room, seen by a low camera."""
 
-    r0: float = param(0.025, "ball image radius at frame 0, fraction of side", lo=0.001, hi=2)
     cam_height: float = param(2.5, "camera height, ball radii (> 1: the ball moves down)",
                               lo=0, hi=100)
     object_level: float = param(35.0, "ball gray level at its rim", lo=0, hi=255)
@@ -54,6 +62,13 @@ class GroundApproach(Ground, Approach, Textured):
                            hi=255)
     bg_level: float = param(175.0, "wall (above the horizon) mean gray level", lo=0, hi=255)
     bg_contrast: float = param(15.0, "wall texture std, gray levels", lo=0, hi=255)
+
+
+@dataclass(frozen=True)
+class GroundApproach(Ball, Approach):
+    """The paper's robot setting: a ball rolls toward a low camera over a floor texture."""
+
+    r0: float = param(0.025, "ball image radius at frame 0, fraction of side", lo=0.001, hi=2)
 
 
 @dataclass(frozen=True)
@@ -121,21 +136,34 @@ def _downsample(image: np.ndarray, clip: Clip) -> np.ndarray:
     return cv2.resize(image, (clip.width, clip.height), interpolation=cv2.INTER_AREA)
 
 
-def ground_frames(p: GroundApproach, clip: Clip,
-                  rng: np.random.Generator) -> Iterator[np.ndarray]:
-    """Frames of :class:`GroundApproach`."""
+def ball_frames(p: Ball, clip: Clip, rng: np.random.Generator,
+                radii: Iterator[float | None]) -> Iterator[np.ndarray]:
+    """The ball of ``p`` with image radius ``r`` per frame (``None``: it fills the view).
+
+    Its centre is ``(c_x + r·x_offset, y_h + r·(cam_height − 1))``: the ball rests on
+    the floor ``x_offset`` radii aside.
+    """
     wall = textured_background(p, clip, rng)
     scene = _downsample(_ground(p, clip, rng, p.cam_height, wall)[0], clip)
     xx, yy = grid(clip.width, clip.height)
-    contact = contact_frame(p, clip)
     cx0, y_h = (clip.width - 1) / 2, p.horizon * clip.height
-    for t in range(clip.frames):
-        r = half_size(p.r0 * clip.side, contact, t)
-        cx, cy = cx0 + r * p.x_offset, y_h + r * (p.cam_height - 1)
-        d2 = ((xx - cx) ** 2 + (yy - cy) ** 2) / np.float32(r * r)
-        value = p.object_level + p.shading * np.sqrt(np.clip(1 - d2, 0, 1))
-        image = paint(scene.copy(), disc(xx, yy, cx, cy, r), value)
+    for r in radii:
+        if r is None:
+            image = np.full_like(scene, p.object_level + p.shading)
+        else:
+            cx, cy = cx0 + r * p.x_offset, y_h + r * (p.cam_height - 1)
+            d2 = ((xx - cx) ** 2 + (yy - cy) ** 2) / np.float32(r * r)
+            value = p.object_level + p.shading * np.sqrt(np.clip(1 - d2, 0, 1))
+            image = paint(scene.copy(), disc(xx, yy, cx, cy, r), value)
         yield finish(image, rng, p.noise)
+
+
+def ground_frames(p: GroundApproach, clip: Clip,
+                  rng: np.random.Generator) -> Iterator[np.ndarray]:
+    """Frames of :class:`GroundApproach`."""
+    contact = contact_frame(p, clip)
+    radii = (half_size(p.r0 * clip.side, contact, t) for t in range(clip.frames))
+    return ball_frames(p, clip, rng, radii)
 
 
 def _road(p: CarApproach, clip: Clip, rng: np.random.Generator) -> np.ndarray:
@@ -157,8 +185,7 @@ def car_frames(p: CarApproach, clip: Clip, rng: np.random.Generator) -> Iterator
     xx, yy = grid(clip.width, clip.height)
     contact = contact_frame(p, clip)
     cx0, y_h = (clip.width - 1) / 2, p.horizon * clip.height
-    sigma, a = p.shake * clip.side, p.shake_corr
-    shift = sigma * rng.standard_normal(2)
+    shakes = shake_shifts(rng, p.shake * clip.side, p.shake_corr)
     for t in range(clip.frames):
         r = half_size(p.r0 * clip.side, contact, t)
         cx, bottom = cx0 + r * p.x_offset, y_h + r * p.cam_height
@@ -167,9 +194,4 @@ def car_frames(p: CarApproach, clip: Clip, rng: np.random.Generator) -> Iterator
         window = rect(xx, yy, cx - 0.8 * r, top + 0.1 * r * p.car_height, cx + 0.8 * r,
                       top + 0.4 * r * p.car_height)
         image = paint(image, window, p.window_level)
-        if t:
-            shift = a * shift + math.sqrt(1 - a * a) * sigma * rng.standard_normal(2)
-        m = np.float32([[1, 0, shift[0]], [0, 1, shift[1]]])
-        image = cv2.warpAffine(image, m, (clip.width, clip.height), flags=cv2.INTER_LINEAR,
-                               borderMode=cv2.BORDER_REFLECT)
-        yield finish(image, rng, p.noise)
+        yield finish(shifted(image, next(shakes)), rng, p.noise)

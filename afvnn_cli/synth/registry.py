@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from afvnn_cli.synth import approach, ground, motion, still
+from afvnn_cli.synth import approach, ego, ground, motion, still, timed
 from afvnn_cli.synth.spec import Clip, ScenarioSpec, SynthError, build, no_regions
 
 _A = approach.approach_regions
@@ -37,6 +37,24 @@ SCENARIOS: dict[str, ScenarioSpec] = {
                      "global brightness steps on a still scene"),
         ScenarioSpec("pan", motion.Pan, motion.pan_frames, no_regions,
                      "whole-field motion from a rotating camera"),
+        ScenarioSpec("ttc-looming", timed.TimedLooming, timed.looming_frames,
+                     timed.approach_regions,
+                     "constant-speed approach timed in seconds: tiny until the last frames"),
+        ScenarioSpec("ttc-ground", timed.TimedBall, timed.ball_approach_frames,
+                     timed.approach_regions,
+                     "ball rolling at constant speed toward a low camera, timed in seconds"),
+        ScenarioSpec("ego-approach", ego.Obstacle, ego.obstacle_frames, ego.obstacle_regions,
+                     "driving down a street toward an obstacle on the camera's path"),
+        ScenarioSpec("ttc-receding", timed.TimedReceding, timed.receding_frames, no_regions,
+                     "object moving away at constant speed: shrinks as 1/(t0 + t)"),
+        ScenarioSpec("ttc-lateral", timed.Passing, timed.passing_frames, no_regions,
+                     "object passing sideways at a constant distance"),
+        ScenarioSpec("ttc-near-miss", timed.NearMiss, timed.passing_frames, no_regions,
+                     "object approaching on a course beside the camera, leaving the view"),
+        ScenarioSpec("ego-cruise", ego.Street, ego.cruise_frames, no_regions,
+                     "driving down an empty street: the whole scene flows outward"),
+        ScenarioSpec("ego-near-miss", ego.PassingObstacle, ego.obstacle_frames, no_regions,
+                     "driving down a street as a car in the next lane passes by"),
     )
 }
 
