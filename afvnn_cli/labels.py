@@ -8,14 +8,18 @@ start and end marks the video as a negative, with no collision region.
 from __future__ import annotations
 
 import csv
+import io
 import os
 from collections.abc import Mapping
 from pathlib import Path
 
 from afvnn_cli.atomic import atomic_write
 from afvnn_cli.errors import LabelsError
+from afvnn_cli.limits import read_bounded, show
 
 REQUIRED = ("video", "start_frame", "end_frame")
+#: Most bytes read from a labels file (~40 bytes a row: some 25,000 regions).
+MAX_FILE_BYTES = 1 << 20
 
 Labels = dict[str, list[tuple[int, int]]]
 
@@ -24,7 +28,8 @@ def _frame(text: str, column: str, where: str) -> int:
     try:
         value = int(text)
     except ValueError:
-        raise LabelsError(f"{where}: {column} must be a whole frame number, got {text!r}") from None
+        raise LabelsError(f"{where}: {column} must be a whole frame number, "
+                          f"got {show(text)}") from None
     if value < 0:
         raise LabelsError(f"{where}: {column} must be >= 0, got {value}")
     return value
@@ -39,8 +44,9 @@ def read_labels(path: str | os.PathLike[str]) -> Labels:
         Missing file or columns, or a malformed row (the message names its line).
     """
     path = Path(path)
+    raw = read_bounded(path, MAX_FILE_BYTES, "labels file", LabelsError)
     try:
-        with path.open(newline="", encoding="utf-8-sig") as f:
+        with io.StringIO(raw.decode("utf-8-sig"), newline="") as f:
             reader = csv.DictReader(f)
             header = reader.fieldnames or []
             missing = [c for c in REQUIRED if c not in header]
@@ -71,9 +77,7 @@ def read_labels(path: str | os.PathLike[str]) -> Labels:
                     raise LabelsError(f"{where}: {video} is listed both with and without "
                                       "collision regions")
                 labels.setdefault(video, []).append((a, b))
-    except FileNotFoundError:
-        raise LabelsError(f"labels file not found: {path}") from None
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+    except (UnicodeDecodeError, csv.Error) as exc:
         raise LabelsError(f"cannot read labels file {path}: {exc}") from None
     for regions in labels.values():
         regions.sort()

@@ -20,6 +20,7 @@ from typing import Any, TypeVar
 import yaml
 
 from afvnn_cli.errors import ParamError
+from afvnn_cli.limits import count_values, read_bounded, show
 
 
 def _p(
@@ -50,6 +51,26 @@ def _p(
 
 
 T = TypeVar("T", bound="ParamTable")
+
+#: Most bytes read from a parameter file: a table is a few hundred bytes, and a
+#: device or a runaway file (``/dev/zero``) must not fill the memory.
+MAX_FILE_BYTES = 1 << 20
+#: Most values a file may hold once YAML aliases are expanded (a table has ~40):
+#: an alias bomb is a few lines that expand to billions.
+MAX_VALUES = 10_000
+
+
+def _number(value: Any) -> Any:
+    """A string Python's ``float()`` reads as a number (``1e-6``: YAML 1.1 says string), as float.
+
+    Anything else is returned as it was, for the type check to judge.
+    """
+    if isinstance(value, str):
+        try:
+            return float(value)
+        except ValueError:
+            return value
+    return value
 
 
 class ParamTable:
@@ -202,27 +223,31 @@ def _check_type(key: str, f: dataclasses.Field[Any], value: Any) -> Any:
     kind = f.type
     if kind == "bool":
         if not isinstance(value, bool):
-            raise ParamError(f"parameter '{key}': expected true or false, got {value!r}")
+            raise ParamError(f"parameter '{key}': expected true or false, got {show(value)}")
         return value
     if isinstance(value, bool):
-        raise ParamError(f"parameter '{key}': expected a number, got {value!r}")
+        raise ParamError(f"parameter '{key}': expected a number, got {show(value)}")
+    if kind in ("int", "float"):
+        value = _number(value)
     if kind == "int":
         if isinstance(value, float) and value.is_integer():
             value = int(value)
         if not isinstance(value, int):
-            raise ParamError(f"parameter '{key}': expected an integer, got {value!r}")
+            raise ParamError(f"parameter '{key}': expected an integer, got {show(value)}")
         return value
     if kind == "float":
         if not isinstance(value, (int, float)):
-            raise ParamError(f"parameter '{key}': expected a number, got {value!r}")
+            raise ParamError(f"parameter '{key}': expected a number, got {show(value)}")
         if not math.isfinite(value):
-            raise ParamError(f"parameter '{key}': must be finite, got {value!r}")
+            raise ParamError(f"parameter '{key}': must be finite, got {show(value)}")
         return float(value)
     if kind == "str":
         if not isinstance(value, str):
-            raise ParamError(f"parameter '{key}': expected a string, got {value!r}")
+            raise ParamError(f"parameter '{key}': expected a string, got {show(value)}")
         return value
     # the 3x3 weight table
+    if isinstance(value, list):
+        value = [[_number(v) for v in r] if isinstance(r, list) else r for r in value]
     ok = (
         isinstance(value, list)
         and len(value) == 3
@@ -234,7 +259,7 @@ def _check_type(key: str, f: dataclasses.Field[Any], value: Any) -> Any:
         )
     )
     if not ok:
-        raise ParamError(f"parameter '{key}': expected a 3x3 list of numbers, got {value!r}")
+        raise ParamError(f"parameter '{key}': expected a 3x3 list of numbers, got {show(value)}")
     return [[float(v) for v in r] for r in value]
 
 
@@ -245,14 +270,14 @@ def validate(p: ParamTable) -> None:
         _check_type(key, f, value)
         if meta["choices"] is not None and value not in meta["choices"]:
             allowed = ", ".join(repr(c) for c in meta["choices"])
-            raise ParamError(f"parameter '{key}': {value!r} is not one of {allowed}")
+            raise ParamError(f"parameter '{key}': {show(value)} is not one of {allowed}")
         lo, hi = meta["lo"], meta["hi"]
         if lo is not None and (value < lo or (meta["lo_open"] and value == lo)):
             op = ">" if meta["lo_open"] else ">="
-            raise ParamError(f"parameter '{key}': must be {op} {lo}, got {value!r}")
+            raise ParamError(f"parameter '{key}': must be {op} {lo}, got {show(value)}")
         if hi is not None and (value > hi or (meta["hi_open"] and value == hi)):
             op = "<" if meta["hi_open"] else "<="
-            raise ParamError(f"parameter '{key}': must be {op} {hi}, got {value!r}")
+            raise ParamError(f"parameter '{key}': must be {op} {hi}, got {show(value)}")
     p.check()
 
 
@@ -268,7 +293,7 @@ def from_mapping(data: Mapping[str, Any], base: Any = None, cls: type[Any] = Par
     changes: dict[str, Any] = {}
     for key, value in data.items():
         if key not in by_key:
-            raise ParamError(f"unknown parameter '{key}' (see 'afvnn params show')")
+            raise ParamError(f"unknown parameter {show(key)} (see 'afvnn params show')")
         f = by_key[key]
         changes[f.name] = _check_type(key, f, value)
     return dataclasses.replace(base if base is not None else cls(), **changes)
@@ -285,22 +310,26 @@ def load_params(path: str | Path | None, cls: type[Any] = Params) -> Any:
     if path is None:
         return cls()
     path = Path(path)
+    raw = read_bounded(path, MAX_FILE_BYTES, "parameter file", ParamError)
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ParamError(f"parameter file not found: {path}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ParamError(f"cannot read parameter file {path}: {exc}") from None
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise ParamError(f"cannot read parameter file {path}: not UTF-8 text") from None
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""
         raise ParamError(f"{path}: not valid YAML{where}") from None
+    except RecursionError:  # PyYAML composes nested lists recursively
+        raise ParamError(f"{path}: nested too deeply; not a parameter table") from None
     if data is None:
         raise ParamError(f"{path}: the file is empty; give at least one parameter")
     if not isinstance(data, dict):
         raise ParamError(f"{path}: expected a mapping of parameter names to values")
+    if count_values(data, MAX_VALUES) > MAX_VALUES:
+        raise ParamError(f"{path}: more than {MAX_VALUES} values (YAML aliases expanded); "
+                         "not a parameter table")
     try:
         return from_mapping(data, cls=cls)
     except ParamError as exc:
@@ -310,12 +339,15 @@ def load_params(path: str | Path | None, cls: type[Any] = Params) -> Any:
 def parse_assignment(text: str) -> tuple[str, Any]:
     """Parse a ``--set KEY=VALUE`` string; VALUE is read as YAML (numbers, lists, words)."""
     if "=" not in text:
-        raise ParamError(f"--set expects KEY=VALUE, got {text!r}")
+        raise ParamError(f"--set expects KEY=VALUE, got {show(text)}")
     key, raw = text.split("=", 1)
     try:
         value = yaml.safe_load(raw)
-    except yaml.YAMLError:
-        raise ParamError(f"--set {key}: cannot read value {raw!r}") from None
+    except (yaml.YAMLError, RecursionError):
+        raise ParamError(f"--set {show(key)}: cannot read value {show(raw)}") from None
+    if count_values(value, MAX_VALUES) > MAX_VALUES:
+        raise ParamError(f"--set {show(key)}: more than {MAX_VALUES} values (YAML aliases "
+                         "expanded)")
     return key.strip(), value
 
 
