@@ -46,6 +46,12 @@ n_ts: 4
 # github:Gary2017/LGMD Yue2006.cs; the paper gives no value.
 T_FFI: 10.0
 
+# Array precision of the P, I, S and G layers; K, kappa and FFI are summed in float64.
+# float32 is ~1.5x faster and changed none of 25,200 decisions on 66 clips (42 synthetic,
+# 24 real: python benchmarks/precision.py --model lgmd); float64 matches the former
+# implementation to 1e-9 (docs/performance.md).
+precision: float32
+
 # Input size in pixels. 128 x 128 like AFVNN (the paper's retina), so that both models can
 # share one decode (afvnn detect --model afvnn,lgmd).
 width: 128

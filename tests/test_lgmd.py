@@ -76,7 +76,7 @@ def test_photoreceptor_excitation_inhibition_summation_by_hand() -> None:
     i = inhibition_layer(prev_p, KERNEL)
     assert np.array_equal(i[0], [[12.5, 25, 12.5, 0], [25, 0, 25, 0], [12.5, 25, 12.5, 0],
                                  [0, 0, 0, 0]])
-    s = summation_layer(p, i, w_i=0.6)
+    s = summation_layer(p, 0.6 * i)
     # (1, 2): 40 - 0.6 * 25 = 25; (0, 0): 0 - 0.6 * 12.5 = -7.5
     assert s[0, 1, 2] == pytest.approx(25.0) and s[0, 0, 0] == pytest.approx(-7.5)
 

@@ -9,6 +9,7 @@ Reading of the equations and measured behaviour: ``docs/lgmd.md``.
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
 from afvnn_cli.avcdm.alarm import SpikeWindow
@@ -19,28 +20,44 @@ from afvnn_cli.models.lgmd_params import LgmdParams
 _KAPPA_MAX = float(np.nextafter(1.0, 0.0))
 
 
-def conv3x3(x: np.ndarray, kernel: np.ndarray) -> np.ndarray:
+# OpenCV's output depth for each array precision.
+_DEPTH = {np.dtype(np.float64): cv2.CV_64F, np.dtype(np.float32): cv2.CV_32F}
+
+
+def _float(x: np.ndarray) -> np.ndarray:
+    """``x`` as a float array OpenCV can filter (float64 unless already float32)."""
+    if x.dtype in (np.float32, np.float64):
+        return x
+    return np.asarray(x, dtype=np.float64)
+
+
+def _like(x: np.ndarray, out: np.ndarray | None) -> np.ndarray:
+    return np.empty(x.shape, dtype=x.dtype) if out is None else out
+
+
+def conv3x3(x: np.ndarray, kernel: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """3x3 correlation of every image of a ``(B, H, W)`` stack, borders replicated.
 
     Parameters
     ----------
     x
-        Stack ``(B, H, W)``.
+        Stack ``(B, H, W)`` (float32 stays float32, anything else becomes float64).
     kernel
         ``(3, 3)`` weights; ``kernel[1 + du, 1 + dv]`` weighs pixel ``(r + du, c + dv)``.
+    out
+        Optional array of ``x``'s shape and float dtype to write into.
     """
-    h, w = x.shape[1:]
-    padded = np.pad(x, ((0, 0), (1, 1), (1, 1)), mode="edge")
-    out = np.zeros_like(x, dtype=np.float64)
-    for u in range(3):
-        for v in range(3):
-            if kernel[u, v] != 0:
-                out += kernel[u, v] * padded[:, u : u + h, v : v + w]
+    x = _float(x)
+    out = _like(x, out)
+    kernel = np.asarray(kernel, dtype=out.dtype)
+    for image, dst in zip(x, out, strict=True):
+        cv2.filter2D(image, _DEPTH[out.dtype], kernel, dst=dst, borderType=cv2.BORDER_REPLICATE)
     return out
 
 
 def photoreceptor_layer(
-    lum: np.ndarray, prev_lum: np.ndarray, prev_p: np.ndarray, persistence: float
+    lum: np.ndarray, prev_lum: np.ndarray, prev_p: np.ndarray, persistence: float,
+    out: np.ndarray | None = None,
 ) -> np.ndarray:
     """P layer: ``P_f = L_f - L_(f-1) + persistence * P_(f-1)``.
 
@@ -52,10 +69,12 @@ def photoreceptor_layer(
         The P layer of the previous frame (the persistence term), ``(B, H, W)``.
     persistence
         Weight of the previous P layer, in ``[0, 1)``; 0 is a plain frame difference.
+    out
+        Optional array to write into (not ``prev_p``).
     """
-    p = lum - prev_lum
+    p = np.subtract(lum, prev_lum, out=out)
     if persistence:
-        p = p + persistence * prev_p
+        p += persistence * prev_p
     return p
 
 
@@ -64,28 +83,44 @@ def excitation_layer(p: np.ndarray) -> np.ndarray:
     return p
 
 
-def inhibition_layer(prev_p: np.ndarray, kernel: np.ndarray) -> np.ndarray:
+def inhibition_layer(prev_p: np.ndarray, kernel: np.ndarray,
+                     out: np.ndarray | None = None) -> np.ndarray:
     """I layer: the delayed P layer spread to the 8 neighbours, ``I_f = P_(f-1) * w_I``.
 
     With the default kernel ``[[1/8, 1/4, 1/8], [1/4, 0, 1/4], [1/8, 1/4, 1/8]]``
-    (weights sum to 1.5; the centre does not inhibit itself).
+    (weights sum to 1.5; the centre does not inhibit itself). Given ``W_I * w_I``
+    it yields ``W_I * I_f``, the term :func:`summation_layer` subtracts.
     """
-    return conv3x3(prev_p, kernel)
+    return conv3x3(prev_p, kernel, out)
 
 
-def summation_layer(e: np.ndarray, i: np.ndarray, w_i: float) -> np.ndarray:
-    """S layer: ``S_f = E_f - W_I * I_f`` (signed, so both edge polarities count)."""
-    return e - w_i * i
+def summation_layer(e: np.ndarray, weighted_i: np.ndarray,
+                    out: np.ndarray | None = None) -> np.ndarray:
+    """S layer: ``S_f = E_f - W_I * I_f`` (signed, so both edge polarities count).
+
+    Takes ``W_I * I_f``: the model folds ``W_I`` into the I layer's kernel, which
+    saves a pass over the image.
+    """
+    return np.subtract(e, weighted_i, out=out)
 
 
 def grouping_layer(
-    s: np.ndarray, c_w: float, delta_c: float, c_de: float, t_de: float
+    s: np.ndarray, c_w: float, delta_c: float, c_de: float, t_de: float,
+    out: np.ndarray | None = None, ce: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """G layer: enhance clustered excitation, drop isolated cells.
 
     ``Ce`` is the 3x3 mean of ``S``; ``omega = delta_c + max|Ce| / C_w`` (one
     value per image); ``G = S * Ce / omega``; cells with ``G * C_de < T_de`` are
-    set to 0, the others keep ``G``.
+    set to 0, the others keep ``G``. As ``T_de >= 0``, a kept cell is never
+    negative.
+
+    Parameters
+    ----------
+    s
+        The S layer, ``(B, H, W)`` float.
+    out, ce
+        Optional arrays of ``s``'s shape and dtype for G and ``Ce``.
 
     Returns
     -------
@@ -94,27 +129,38 @@ def grouping_layer(
     omega
         ``(B,)``.
     """
-    ce = conv3x3(s, np.full((3, 3), 1 / 9))
-    omega = delta_c + np.abs(ce).max(axis=(1, 2)) / c_w
-    g = s * ce / omega[:, None, None]
-    return np.where(g * c_de >= t_de, g, 0.0), omega
+    s = _float(s)
+    out, ce = _like(s, out), _like(s, ce)
+    omega = np.empty(len(s))
+    # G * C_de >= T_de as G > T_de / C_de: equal but at a tie to the last bit.
+    keep_above = t_de / c_de
+    for b, (image, c, g) in enumerate(zip(s, ce, out, strict=True)):
+        cv2.blur(image, (3, 3), dst=c, borderType=cv2.BORDER_REPLICATE)
+        omega[b] = delta_c + cv2.norm(c, cv2.NORM_INF) / c_w
+        cv2.multiply(image, c, dst=g, scale=1.0 / omega[b])
+        cv2.threshold(g, keep_above, 0.0, cv2.THRESH_TOZERO, dst=g)
+    return out, omega
 
 
 def lgmd_potential(g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """LGMD cell: ``K = sum |G|`` and ``kappa = 1 / (1 + exp(-K / n_cell))``.
 
     ``n_cell`` is the number of pixels per image. Returns ``(K, kappa)``, each ``(B,)``;
-    ``kappa`` lies in ``[0.5, 1)``.
+    ``kappa`` lies in ``[0.5, 1)``. ``K`` is summed in float64 whatever ``g``'s precision.
     """
     n_cell = g.shape[1] * g.shape[2]
-    k = np.abs(g).sum(axis=(1, 2))
+    k = _sum_abs(_float(g))
     kappa = 1.0 / (1.0 + np.exp(-k / n_cell))
     return k, np.minimum(kappa, _KAPPA_MAX)
 
 
 def ffi_value(prev_p: np.ndarray) -> np.ndarray:
     """Feed-forward inhibition: ``F_f = sum |P_(f-1)| / n_cell`` per image, ``(B,)``."""
-    return np.abs(prev_p).mean(axis=(1, 2))
+    return _sum_abs(_float(prev_p)) / (prev_p.shape[1] * prev_p.shape[2])
+
+
+def _sum_abs(x: np.ndarray) -> np.ndarray:
+    return np.array([cv2.norm(image, cv2.NORM_L1) for image in x])
 
 
 class LgmdModel:
@@ -123,6 +169,9 @@ class LgmdModel:
     Columns: ``membrane_potential`` is kappa, ``threshold`` is T_s, ``spike`` is
     ``kappa >= T_s`` while FFI is off, ``ffi`` is 1 when FFI suppresses spikes,
     ``alarm`` is 1 when at least ``n_sp`` of the last ``n_ts`` frames spiked.
+
+    The layers run in ``params.precision`` in buffers made at the first frame;
+    each step swaps the current and delayed luminance and P layer instead of copying.
     """
 
     name = "lgmd"
@@ -134,37 +183,45 @@ class LgmdModel:
             raise TypeError(f"lgmd needs LgmdParams, got {type(params).__name__}")
         self.params = params or LgmdParams()
         self.batch = batch
-        self._kernel = np.asarray(self.params.inhibition_kernel, dtype=np.float64)
+        self._dtype = np.dtype(self.params.precision)
+        self._weighted_kernel = (self.params.W_I * np.asarray(
+            self.params.inhibition_kernel, dtype=np.float64)).astype(self._dtype)
         self.reset()
 
     def reset(self) -> None:
-        self._prev_lum: np.ndarray | None = None
-        self._prev_p: np.ndarray | None = None
+        self._buf: dict[str, np.ndarray] | None = None
         self.window = SpikeWindow(self.params.n_ts - 1, self.params.n_sp, self.batch)
 
     def step(self, frames: np.ndarray) -> dict[str, np.ndarray]:
         """One frame per stream, ``(B, H, W)`` gray 0-255, to the record of each stream."""
         P = self.params
-        lum = np.asarray(frames, dtype=np.float64)
+        b = self._buf
+        first = b is None or b["lum"].shape != frames.shape
+        if b is None or first:
+            b = self._buf = {k: np.zeros(frames.shape, self._dtype)
+                             for k in ("lum", "prev_lum", "p", "prev_p", "i", "s", "ce", "g")}
+        lum = b["lum"]
+        np.copyto(lum, frames, casting="unsafe")
         if P.luminance_scale == "unit":
-            lum = lum / 255.0
-        if self._prev_lum is None or self._prev_p is None:
+            np.divide(lum, 255.0, out=lum)
+        if first:
             # No previous frame: delayed = current, so every temporal difference starts at 0.
-            prev_lum, prev_p = lum, np.zeros_like(lum)
-        else:
-            prev_lum, prev_p = self._prev_lum, self._prev_p
-        p = photoreceptor_layer(lum, prev_lum, prev_p, P.persistence)
+            b["prev_lum"][...] = lum
+        prev_p = b["prev_p"]
+        p = photoreceptor_layer(lum, b["prev_lum"], prev_p, P.persistence, out=b["p"])
         e = excitation_layer(p)
-        i = inhibition_layer(prev_p, self._kernel)
-        s = summation_layer(e, i, P.W_I)
-        g, omega = grouping_layer(s, P.C_w, P.delta_c, P.C_de, P.T_de)
+        wi = inhibition_layer(prev_p, self._weighted_kernel, out=b["i"])
+        s = summation_layer(e, wi, out=b["s"])
+        g, omega = grouping_layer(s, P.C_w, P.delta_c, P.C_de, P.T_de, out=b["g"], ce=b["ce"])
         k, kappa = lgmd_potential(g)
         f = ffi_value(prev_p)
+        kept = np.array([cv2.countNonZero(image) for image in g], dtype=np.int64)
         ffi = f >= P.T_FFI
         raw_spike = kappa >= P.T_s
         spike = raw_spike & ~ffi
         alarm = self.window.step(spike)
-        self._prev_lum, self._prev_p = lum, p
+        b["lum"], b["prev_lum"] = b["prev_lum"], lum
+        b["p"], b["prev_p"] = prev_p, p
         return {
             "membrane_potential": kappa,
             "threshold": np.full(kappa.shape, P.T_s),
@@ -174,6 +231,6 @@ class LgmdModel:
             "K": k,
             "ffi_value": f,
             "omega": omega,
-            "kept_cells": np.count_nonzero(g, axis=(1, 2)).astype(np.int64),
+            "kept_cells": kept,
             "raw_spike": raw_spike.astype(np.int64),
         }

@@ -51,6 +51,11 @@ class LgmdParams(ParamTable):
                    source=_PUBLIC, lo=1, hi=1000)
     T_FFI: float = _p(10.0, "FFI: spikes are suppressed while mean |P_(f-1)| >= T_FFI "
                             "(0-255 scale)", source=_PUBLIC, lo=0, lo_open=True)
+    precision: str = _p(
+        "float32", "Array precision of the P, I, S and G layers (K, kappa and FFI are summed in "
+        "float64): 'float32' is ~1.5x faster and changed no decision on 66 clips; 'float64' "
+        "matches the former implementation to 1e-9, see docs/performance.md",
+        choices=("float64", "float32"))
     width: int = _p(128, "Input width in pixels (the same frames as AFVNN by default)",
                     lo=3, hi=4096)
     height: int = _p(128, "Input height in pixels", lo=3, hi=4096)

@@ -1,0 +1,78 @@
+"""The optimized LGMD equals the implementation it replaced (tests/lgmd_oracle.py) to 1e-9."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import ground_approach_frames, looming_frames
+from lgmd_oracle import OracleLgmdModel
+
+from afvnn_cli.models.lgmd import LgmdModel
+from afvnn_cli.models.lgmd_params import LgmdParams
+
+COLUMNS = (*LgmdModel.columns, *LgmdModel.debug_columns)
+INTEGER = ("spike", "ffi", "alarm", "kept_cells", "raw_spike")
+
+
+def _frames(kind: str, n: int = 24, b: int = 1, size: int = 64) -> np.ndarray:
+    """``(n, b, size, size)`` uint8 stacks; stream ``j`` of a batch is a shifted copy."""
+    rng = np.random.default_rng(3)
+    if kind == "random":
+        return rng.integers(0, 256, (n, b, size, size)).astype(np.uint8)
+    if kind == "flicker":
+        frames = np.zeros((n, b, size, size), np.uint8)
+        frames[1::2] = 255
+        return frames
+    make = looming_frames if kind == "looming" else ground_approach_frames
+    clip = np.array(make(n, size=size))
+    return np.stack([np.roll(clip, 3 * j, axis=2) for j in range(b)], axis=1)
+
+
+def _run(model: object, frames: np.ndarray) -> dict[str, np.ndarray]:
+    rows = [model.step(f) for f in frames]  # type: ignore[attr-defined]
+    return {k: np.array([r[k] for r in rows]) for k in COLUMNS}
+
+
+@pytest.mark.parametrize(("kind", "changes"), [
+    ("looming", {}),
+    ("approach", {}),
+    ("random", {}),
+    ("flicker", {}),
+    ("looming", {"persistence": 0.5}),
+    ("random", {"luminance_scale": "unit", "T_de": 15.0 / 255, "T_FFI": 10.0 / 255}),
+    ("approach", {"T_de": 0.5, "W_I": 1.3, "C_w": 2.0}),
+    ("random", {"inhibition_kernel": [[0.0, 0.5, 0.0], [0.5, 0.0, 0.5], [0.0, 0.5, 0.0]]}),
+])
+@pytest.mark.parametrize("batch", [1, 3])
+def test_optimized_lgmd_equals_the_oracle(kind: str, changes: dict, batch: int) -> None:
+    params = LgmdParams(precision="float64", **changes)
+    frames = _frames(kind, b=batch)
+    got = _run(LgmdModel(params, batch=batch), frames)
+    want = _run(OracleLgmdModel(params, batch=batch), frames)
+    for k in COLUMNS:
+        assert got[k].shape == want[k].shape == (len(frames), batch)
+        if k in INTEGER:
+            assert np.array_equal(got[k], want[k]), k
+        else:
+            np.testing.assert_allclose(got[k], want[k], rtol=1e-9, atol=1e-12, err_msg=k)
+    # The comparison is not vacuous: cells are kept and kappa moves off 0.5.
+    if kind in ("looming", "random") and not changes:
+        assert want["kept_cells"].max() > 0 and want["membrane_potential"].max() > 0.6
+
+
+def test_reset_forgets_the_history() -> None:
+    frames = _frames("looming")
+    model = LgmdModel(LgmdParams(precision="float64"))
+    first = _run(model, frames)
+    model.reset()
+    again = _run(model, frames)
+    for k in COLUMNS:
+        assert np.array_equal(first[k], again[k]), k
+
+
+def test_float32_stays_close_to_float64() -> None:
+    frames = np.array(looming_frames(40, contact=36))[:, None]
+    a = _run(LgmdModel(LgmdParams(precision="float64")), frames)
+    b = _run(LgmdModel(LgmdParams(precision="float32")), frames)
+    np.testing.assert_allclose(b["membrane_potential"], a["membrane_potential"], rtol=1e-5)
+    assert a["alarm"].any() and np.array_equal(a["alarm"], b["alarm"])
