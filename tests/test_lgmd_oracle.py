@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 from conftest import ground_approach_frames, looming_frames
 from lgmd_oracle import OracleLgmdModel
+from lgmd_oracle import grouping_layer as oracle_grouping
 
-from afvnn_cli.models.lgmd import LgmdModel
+from afvnn_cli.models.lgmd import LgmdModel, grouping_layer
 from afvnn_cli.models.lgmd_params import LgmdParams
 
 COLUMNS = (*LgmdModel.columns, *LgmdModel.debug_columns)
@@ -76,3 +79,17 @@ def test_float32_stays_close_to_float64() -> None:
     b = _run(LgmdModel(LgmdParams(precision="float32")), frames)
     np.testing.assert_allclose(b["membrane_potential"], a["membrane_potential"], rtol=1e-5)
     assert a["alarm"].any() and np.array_equal(a["alarm"], b["alarm"])
+
+
+@pytest.mark.parametrize("level", [0.0, 1e-100])
+def test_grouping_with_a_vanishing_omega_equals_the_oracle(level: float) -> None:
+    # delta_c at the smallest double and a flat S: 1 / omega overflows, so G is divided.
+    s = np.full((1, 8, 8), level)
+    s[0, 2, 3] = 3 * level
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        g, omega = grouping_layer(s, 4.0, 5e-324, 0.5, 0.0)
+        want_g, want_omega = oracle_grouping(s, 4.0, 5e-324, 0.5, 0.0)
+    np.testing.assert_allclose(omega, want_omega, rtol=1e-9)
+    np.testing.assert_allclose(g, want_g, rtol=1e-9, atol=0)
+    assert np.all(np.isfinite(g)) and (level == 0 or g.max() > 0)

@@ -20,6 +20,10 @@ from afvnn_cli.models.lgmd_params import LgmdParams
 _KAPPA_MAX = float(np.nextafter(1.0, 0.0))
 
 
+# Below this omega (a tiny delta_c over a flat S) G is S * Ce divided by omega, not
+# multiplied by 1 / omega: S times a huge 1 / omega could overflow float32 before Ce
+# brings it back; G itself stays within |S| * C_w.
+_SCALE_FLOOR = 1e-30
 # OpenCV's output depth for each array precision.
 _DEPTH = {np.dtype(np.float64): cv2.CV_64F, np.dtype(np.float32): cv2.CV_32F}
 
@@ -136,8 +140,12 @@ def grouping_layer(
     keep_above = t_de / c_de
     for b, (image, c, g) in enumerate(zip(s, ce, out, strict=True)):
         cv2.blur(image, (3, 3), dst=c, borderType=cv2.BORDER_REPLICATE)
-        omega[b] = delta_c + cv2.norm(c, cv2.NORM_INF) / c_w
-        cv2.multiply(image, c, dst=g, scale=1.0 / omega[b])
+        w = omega[b] = delta_c + cv2.norm(c, cv2.NORM_INF) / c_w
+        if w > _SCALE_FLOOR:
+            cv2.multiply(image, c, dst=g, scale=1.0 / w)
+        else:
+            np.multiply(image, c, out=g)
+            np.divide(g, np.float64(w), out=g)
         cv2.threshold(g, keep_above, 0.0, cv2.THRESH_TOZERO, dst=g)
     return out, omega
 
