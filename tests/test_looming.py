@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from conftest import looming_frames
@@ -15,7 +17,8 @@ from afvnn_cli.avcdm.looming import (
     window_frames,
 )
 from afvnn_cli.models.afvnn import AFVNNModel
-from afvnn_cli.params import Params
+from afvnn_cli.params import Params, load_params
+from afvnn_cli.pipeline import detect
 
 
 def _run(model: AFVNNModel, frames: list[np.ndarray], fps: float | None) -> dict[str, np.ndarray]:
@@ -115,3 +118,23 @@ def test_windows_in_seconds_rescale_l_S_p_N_p_to_the_video() -> None:
     assert m.window.N_p == 10
     m.set_frame_rate(None)  # no fps: counted at reference_fps, as the paper
     assert m.window.window.shape[0] == 8 + 1 and m.window.N_p == 5
+
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.parametrize(("video", "contact"), [("car_approach.mp4", 71),
+                                                ("looming_disc.mp4", 71)])
+def test_forward_camera_config_warns_before_contact(video: str, contact: int) -> None:
+    params = load_params(REPO / "configs" / "forward-camera.yaml")
+    assert params.alarm_rule == "time-to-contact"
+    df = detect(REPO / "sample_videos" / video, params)
+    first = df.index[df["alarm"] == 1]
+    assert len(first) and contact - 10 <= df["frame"][first[0]] <= contact - 3
+
+
+@pytest.mark.parametrize("video", ["receding.mp4", "static_noise.mp4"])
+def test_forward_camera_config_is_quiet_on_receding_and_static(video: str) -> None:
+    df = detect(REPO / "sample_videos" / video, load_params(REPO / "configs" /
+                                                            "forward-camera.yaml"))
+    assert len(df) > 50 and not df["alarm"].any()
