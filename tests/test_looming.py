@@ -123,14 +123,17 @@ def test_windows_in_seconds_rescale_l_S_p_N_p_to_the_video() -> None:
 REPO = Path(__file__).resolve().parents[1]
 
 
-@pytest.mark.parametrize(("video", "contact"), [("car_approach.mp4", 71),
-                                                ("looming_disc.mp4", 71)])
-def test_forward_camera_config_warns_before_contact(video: str, contact: int) -> None:
+@pytest.mark.parametrize(("video", "start", "contact"), [("car_approach.mp4", 46, 71),
+                                                         ("looming_disc.mp4", 46, 71)])
+def test_forward_camera_config_warns_before_contact(video: str, start: int,
+                                                     contact: int) -> None:
+    # A hit as docs/evaluation.md scores it (from 10 frames before the labelled region),
+    # at least 3 frames before contact.
     params = load_params(REPO / "configs" / "forward-camera.yaml")
     assert params.alarm_rule == "time-to-contact"
     df = detect(REPO / "sample_videos" / video, params)
     first = df.index[df["alarm"] == 1]
-    assert len(first) and contact - 10 <= df["frame"][first[0]] <= contact - 3
+    assert len(first) and start - 10 <= df["frame"][first[0]] <= contact - 3
 
 
 @pytest.mark.parametrize("video", ["receding.mp4", "static_noise.mp4"])
