@@ -17,29 +17,23 @@ from __future__ import annotations
 
 import os
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from afvnn_cli.cli.model_options import per_model_path
 from afvnn_cli.errors import AfvnnError, LabelsError, VideoError, VideoTruncatedError
 from afvnn_cli.evaluation.metrics import VideoScore, score_video
 from afvnn_cli.evaluation.reports import merge_models, score_to_dict
 from afvnn_cli.frame_cache import ClipFrames, load_frames
 from afvnn_cli.labels import Labels
-from afvnn_cli.models import make_model
-from afvnn_cli.params import Params
+from afvnn_cli.models import PRIMARY, build_models
+from afvnn_cli.outputs import Outputs
 from afvnn_cli.pipeline import frame_size, run_clip, run_models
-from afvnn_cli.writers.csv_writer import CSVWriter
-from afvnn_cli.writers.mcap_writer import MCAPWriter
-from afvnn_cli.writers.plot import MultiPlotWriter, PlotWriter
 
 VIDEO_EXTENSIONS = frozenset(
     (".mp4", ".avi", ".mov", ".mkv", ".m4v", ".mpg", ".mpeg", ".wmv", ".webm")
 )
-#: Per-video outputs the batch can write into ``--out``, and their file suffix.
-OUTPUT_SUFFIX = {"csv": ".csv", "mcap": ".mcap", "plot": ".png"}
 
 OK, ERROR, MISSING, UNLABELLED = "ok", "error", "missing", "unlabelled"
 
@@ -56,23 +50,25 @@ worker_progress: Progress | None = None
 
 @dataclass(frozen=True)
 class VideoTask:
-    """One unit of work: which video, with what, and where its outputs go."""
+    """One unit of work: which video, with what, and where its outputs go.
+
+    ``tables`` maps a model name to its parameter table (absent: its defaults);
+    ``outputs`` are kinds of :data:`afvnn_cli.outputs.SUFFIX`, written at ``out_stem``.
+    """
 
     name: str
     path: str
-    params: Params
+    tables: Mapping[str, Any] = field(default_factory=dict)
     out_stem: str | None = None
     outputs: tuple[str, ...] = ()
-    models: tuple[str, ...] = ("afvnn",)
+    models: tuple[str, ...] = (PRIMARY,)
     truth: list[Region] | None = None  # shaded in the plot
-    #: Parameter tables of the models other than afvnn (``params``), by name.
-    tables: dict[str, Any] = field(default_factory=dict)
     #: A frame-cache folder (:mod:`afvnn_cli.frame_cache`): decode once, re-runs read it.
     cache: str | None = None
 
-    def table(self, model: str) -> Any:
-        """The parameter table of ``model`` (None: its defaults)."""
-        return self.params if model == "afvnn" else self.tables.get(model)
+    def plan(self) -> Outputs:
+        """Its outputs: ``out_stem`` + suffix per kind, named as :mod:`afvnn_cli.outputs` says."""
+        return Outputs.at_stem(self.out_stem, self.outputs, self.models, self.truth)
 
 
 @dataclass
@@ -93,7 +89,7 @@ class VideoResult:
     outputs: dict[str, str] = field(default_factory=dict)
     error: str | None = None
     interrupted: bool = False
-    model: str = "afvnn"
+    model: str = PRIMARY
     done: bool = True
 
 
@@ -169,52 +165,9 @@ def match_labels(folder: str | Path, videos: Sequence[Path], labels: Labels) -> 
     return sorted(entries, key=lambda e: e.name)
 
 
-def output_stems(names: Sequence[str], out: Path) -> dict[str, str]:
-    """Where each video's outputs go: ``out/<path under the folder without extension>``.
-
-    Videos that would share a stem (``clip.mp4`` and ``clip.avi``) keep their
-    extension in it instead (``clip.mp4.csv``), so no output overwrites another.
-    """
-    stems = {name: Path(name).with_suffix("").as_posix() for name in names}
-    taken: dict[str, int] = {}
-    for stem in stems.values():
-        taken[stem] = taken.get(stem, 0) + 1
-    return {name: str(out / (stem if taken[stem] == 1 else name)) for name, stem in stems.items()}
-
-
 def task_outputs(task: VideoTask) -> dict[str, dict[str, str]]:
-    """Per model, the output files of ``task`` by kind.
-
-    CSV and MCAP are per model (``clip.afvnn.csv``, ``clip.lgmd.csv`` when there
-    are several); the plot is one PNG showing every model.
-    """
-    if task.out_stem is None:
-        return {m: {} for m in task.models}
-    n = len(task.models)
-    return {m: {kind: (task.out_stem + OUTPUT_SUFFIX[kind]) if kind == "plot" else
-                str(per_model_path(task.out_stem + OUTPUT_SUFFIX[kind], m, n))
-                for kind in task.outputs}
-            for m in task.models}
-
-
-def _sinks(task: VideoTask, written: dict[str, dict[str, str]]) -> list[list[Any]]:
-    if task.out_stem is None:
-        return [[] for _ in task.models]
-    Path(task.out_stem).parent.mkdir(parents=True, exist_ok=True)
-    plot = (MultiPlotWriter(task.out_stem + OUTPUT_SUFFIX["plot"], task.models, task.truth)
-            if "plot" in task.outputs and len(task.models) > 1 else None)
-    sinks: list[list[Any]] = []
-    for m in task.models:
-        mine: list[Any] = []
-        for kind, path in written[m].items():
-            if kind == "csv":
-                mine.append(CSVWriter(path))
-            elif kind == "mcap":
-                mine.append(MCAPWriter(path))
-            else:
-                mine.append(plot.sink(m) if plot else PlotWriter(path, task.truth))
-        sinks.append(mine)
-    return sinks
+    """Per model, the output files of ``task`` by kind (see :mod:`afvnn_cli.outputs`)."""
+    return task.plan().files()
 
 
 def evaluate_video(task: VideoTask, progress: Progress | None = None,
@@ -236,14 +189,17 @@ def evaluate_video(task: VideoTask, progress: Progress | None = None,
 
     error = None
     try:
-        written = task_outputs(task)
-        models = [make_model(m, task.table(m)) for m in task.models]
+        plan = task.plan()
+        written = plan.files()
+        models = build_models(task.models, task.tables)
+        if task.out_stem is not None:
+            Path(task.out_stem).parent.mkdir(parents=True, exist_ok=True)
         clip = _cached(task, frame_size(models))
         if clip is not None:
-            runs = run_clip(clip, models, _sinks(task, written), tick)
+            runs = run_clip(clip, models, plan.sinks(), tick)
         else:
             # One decoder thread per video: batch parallelism is across videos (--jobs).
-            runs = run_models(task.path, models, _sinks(task, written), tick, decode_threads=1,
+            runs = run_models(task.path, models, plan.sinks(), tick, decode_threads=1,
                               decode_ahead=decode_ahead)
     except AfvnnError as exc:
         error = str(exc)

@@ -18,7 +18,7 @@ import numpy as np
 
 from afvnn_cli.errors import OutputError, ParamError, VideoTruncatedError
 from afvnn_cli.interrupt import between_frames
-from afvnn_cli.models import Model, make_model
+from afvnn_cli.models import PRIMARY, Model, make_model
 from afvnn_cli.params import Params, ParamTable
 from afvnn_cli.regions import regions_from_flags
 from afvnn_cli.version import __version__
@@ -173,7 +173,7 @@ def run(
     params: ParamTable | None = None,
     sinks: Sequence[Sink] = (),
     progress: Progress | None = None,
-    model: str = "afvnn",
+    model: str = PRIMARY,
 ) -> RunResult:
     """Run collision detection over ``source`` (a path, camera index or URL).
 
@@ -258,7 +258,7 @@ def frame_size(models: Sequence[Model]) -> tuple[int, int]:
     """
     if not models:
         raise ValueError("a run needs at least one model")
-    sizes = {m.name: (m.params.width, m.params.height) for m in models}
+    sizes = {m.name: m.frame_size for m in models}
     if len(set(sizes.values())) > 1:
         got = ", ".join(f"{name} {w}x{h}" for name, (w, h) in sizes.items())
         raise ParamError(f"models read the video once and must share the frame size; got {got}")
@@ -288,6 +288,7 @@ def _infos(name: str, fps: float | None, width: int, height: int, frame_count: i
             columns=_columns(m),
             debug_columns=m.debug_columns,
             version=__version__,
+            style=m.style,
         )
         for m in models
     ]

@@ -17,17 +17,20 @@ from typing import Any
 
 from afvnn_cli.batch import VideoResult, VideoTask, source_stat, task_outputs
 from afvnn_cli.evaluation.reports import model_view
+from afvnn_cli.models import PRIMARY
 
 
 def run_settings(models: Sequence[str], tables: Mapping[str, Any]) -> dict[str, Any]:
     """What makes two runs' results interchangeable, as stored in the results document.
 
-    ``tables`` maps each model to its parameter table (AFVNN's is ``params``).
+    ``tables`` maps each model to its parameter table: the primary model's is
+    stored as ``params``, every other model's that is run as ``<name>_params``.
     """
     settings: dict[str, Any] = {"model": ",".join(models), "models": list(models),
-                                "params": tables["afvnn"].to_dict()}
-    if "lgmd" in tables:
-        settings["lgmd_params"] = tables["lgmd"].to_dict()
+                                "params": tables[PRIMARY].to_dict()}
+    for m in models:
+        if m != PRIMARY:
+            settings[f"{m}_params"] = tables[m].to_dict()
     return settings
 
 

@@ -14,10 +14,11 @@ import pytest
 from click.testing import CliRunner, Result
 from conftest import ground_approach_frames, looming_frames, write_video
 
-from afvnn_cli.batch import find_videos, match_labels, output_stems
+from afvnn_cli.batch import find_videos, match_labels
 from afvnn_cli.cli.main import cli
 from afvnn_cli.errors import LabelsError
 from afvnn_cli.labels import read_labels
+from afvnn_cli.outputs import output_stems
 
 # Per-run fields that legitimately differ between two identical evaluations.
 TIMING = ("seconds", "created", "jobs", "command")
@@ -312,8 +313,8 @@ def test_closing_a_started_pool_before_reading_cancels_the_queued_videos(tmp_pat
     tasks = []
     for i in range(8):
         video = write_video(tmp_path / f"v{i}.avi", looming_frames(120))
-        tasks.append(VideoTask(f"v{i}.avi", str(video), Params(), str(tmp_path / f"v{i}"),
-                               ("csv",)))
+        tasks.append(VideoTask(f"v{i}.avi", str(video), {"afvnn": Params()},
+                               str(tmp_path / f"v{i}"), ("csv",)))
     results = run_local(tasks, jobs=2)
     results.close()
     deadline = time.monotonic() + 60
@@ -359,7 +360,7 @@ def test_jobs_counts_the_cores_a_batch_keeps_busy(monkeypatch, tmp_path, jobs, v
         return []
 
     monkeypatch.setattr(executors_module, "evaluate_video", spy)
-    tasks = [VideoTask(f"v{i}.avi", str(tmp_path / f"v{i}.avi"), Params())
+    tasks = [VideoTask(f"v{i}.avi", str(tmp_path / f"v{i}.avi"), {"afvnn": Params()})
              for i in range(videos)]
     list(executors_module.run_local(tasks, jobs=jobs))
     assert seen == [ahead] * videos

@@ -39,8 +39,9 @@ def test_local_and_dask_give_identical_results(folder: Path, tmp_path: Path) -> 
 
 
 def test_a_path_a_worker_cannot_open_is_an_error_row(folder: Path) -> None:  # noqa: F811
-    tasks = [VideoTask("still.avi", str(folder / "still.avi"), Params()),
-             VideoTask("elsewhere.avi", "/nowhere/on/this/worker/elsewhere.avi", Params())]
+    tasks = [VideoTask("still.avi", str(folder / "still.avi"), {"afvnn": Params()}),
+             VideoTask("elsewhere.avi", "/nowhere/on/this/worker/elsewhere.avi",
+                       {"afvnn": Params()})]
     got = {r[0].name: r[0] for r in run_dask(tasks, jobs=1)}
     assert got["still.avi"].error is None and got["still.avi"].frames == 20
     assert got["elsewhere.avi"].error == \
@@ -55,7 +56,7 @@ class _Killed:
 
 
 def test_a_killed_worker_becomes_error_rows_to_run_again() -> None:
-    task = VideoTask("a.avi", "a.avi", Params(), models=("afvnn", "lgmd"))
+    task = VideoTask("a.avi", "a.avi", {"afvnn": Params()}, models=("afvnn", "lgmd"))
     rows = _dask_result(distributed, _Killed(), task)
     assert [r.model for r in rows] == ["afvnn", "lgmd"]
     assert all(not r.done for r in rows)

@@ -42,6 +42,7 @@ class ScriptedModel:
     name = "afvnn"
     columns = AFVNNModel.columns
     debug_columns = AFVNNModel.debug_columns
+    style = AFVNNModel.style
 
     def __init__(self, alarms: list[int], bad: dict[int, float] | None = None):
         self.alarms, self.bad, self.k = alarms, bad or {}, 0
@@ -65,7 +66,8 @@ def scripted_info(model: Any, frames: int) -> RunInfo:
     return RunInfo(source="scripted", fps=FPS, width=32, height=24, frame_count=frames,
                    model=model.name, params=model.params.to_dict(),
                    columns=("frame", "time_s", *model.columns),
-                   debug_columns=model.debug_columns, version=afvnn_cli.__version__)
+                   debug_columns=model.debug_columns, version=afvnn_cli.__version__,
+                   style=model.style)
 
 
 def images(n: int) -> list[np.ndarray]:

@@ -15,12 +15,12 @@ from test_mcap import FPS, ScriptedModel, images, scripted_info
 
 from afvnn_cli.cli.detect import score_note
 from afvnn_cli.cli.main import cli
+from afvnn_cli.models.afvnn import AFVNNModel
 from afvnn_cli.models.lgmd import LgmdModel
 from afvnn_cli.pipeline import frames_from_arrays, run_frames, run_frames_multi
 from afvnn_cli.video import Frame
 from afvnn_cli.writers.plot import (
     ALARM_COLOR,
-    MODEL_ALARM_COLORS,
     SHADE_ALPHA,
     TRUTH_COLOR,
     MultiPlotWriter,
@@ -161,6 +161,7 @@ class ScriptedLgmd(ScriptedModel):
     name = "lgmd"
     columns = LgmdModel.columns
     debug_columns = LgmdModel.debug_columns
+    style = LgmdModel.style
 
 
 def test_two_models_share_one_png_with_both_alarm_colours(tmp_path: Path) -> None:
@@ -173,8 +174,8 @@ def test_two_models_share_one_png_with_both_alarm_colours(tmp_path: Path) -> Non
     png = cv2.imread(str(tmp_path / "both.png"))
     assert png.shape == (900, 1200, 3)
     # AFVNN's alarm (5-10) in its panel and the direction panel, LGMD's (20-27) in its own.
-    assert shade_pixels(png, MODEL_ALARM_COLORS["afvnn"]) > 5000
-    assert shade_pixels(png, MODEL_ALARM_COLORS["lgmd"]) > 5000
+    assert shade_pixels(png, AFVNNModel.style.alarm_color) > 5000
+    assert shade_pixels(png, LgmdModel.style.alarm_color) > 5000
     fig = plot.figure()
     top, middle, bottom = fig.axes[:3]
     assert [line.get_label() for line in top.get_lines()][:2] == [

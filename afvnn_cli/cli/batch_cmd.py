@@ -26,18 +26,17 @@ from afvnn_cli.batch import (
     failed,
     find_videos,
     match_labels,
-    output_stems,
     video_row,
 )
-from afvnn_cli.cli.common import (
-    console,
-    err_console,
-    param_options,
-    progress_enabled,
-    resolve_params,
+from afvnn_cli.cli.common import console, err_console, progress_enabled
+from afvnn_cli.cli.model_options import model_options
+from afvnn_cli.errors import (
+    EXIT_INTERRUPTED,
+    EXIT_PROCESSING,
+    LabelsError,
+    OutputError,
+    VideoError,
 )
-from afvnn_cli.cli.model_options import build_models, model_options
-from afvnn_cli.errors import EXIT_INTERRUPTED, EXIT_PROCESSING, LabelsError, OutputError, VideoError
 from afvnn_cli.evaluation.metrics import VideoScore, totals
 from afvnn_cli.evaluation.reports import (
     headers,
@@ -53,6 +52,8 @@ from afvnn_cli.evaluation.reports import (
 )
 from afvnn_cli.executors import EXECUTORS, import_distributed, run_tasks
 from afvnn_cli.labels import read_labels
+from afvnn_cli.models import build_models
+from afvnn_cli.outputs import output_dir, output_stems
 from afvnn_cli.resume import reusable, run_settings
 from afvnn_cli.version import __version__
 
@@ -137,14 +138,6 @@ def batch_progress(enabled: bool, entries: list[Entry]
         yield on_frames, on_video
 
 
-def _prepare_out(out_dir: str | None, outputs: tuple[str, ...]) -> Path | None:
-    if outputs and not out_dir:
-        raise click.UsageError("--csv, --mcap and --plot need --out DIR")
-    if not out_dir:
-        return None
-    return _prepare_dir(out_dir, "output directory")
-
-
 def _prepare_dir(folder: str, what: str) -> Path:
     """``folder`` created if missing, and checked writable before any work."""
     path = Path(folder)
@@ -199,12 +192,11 @@ def _document(entries: list[Entry], results: dict[str, list[VideoResult]],
               help="Labels CSV (video,start_frame,end_frame; other columns ignored).")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False),
               help="Directory for per-video outputs (--csv/--mcap/--plot), named after the "
-                   "video's path under FOLDER; created if missing.")
+                   "video's path under FOLDER; created if its parent exists.")
 @click.option("-j", "--jobs", type=click.IntRange(min=1), default=None,
               help="Cores to use: worker processes, one video and one core each (default: the "
                    "number of CPUs; 1 runs in this process on one core); with "
                    "--executor dask and no --scheduler, the workers of the local Dask cluster.")
-@param_options
 @model_options
 @click.option("--csv", "csv_out", is_flag=True, help="Per-frame CSV of every video into --out.")
 @click.option("--mcap", "mcap_out", is_flag=True, help="An MCAP of every video into --out.")
@@ -240,8 +232,7 @@ def _document(entries: list[Entry], results: dict[str, list[VideoResult]],
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar and no results table.")
 @click.pass_context
 def batch(ctx: click.Context, folder: str, labels_path: str, out_dir: str | None,
-          jobs: int | None, params_file: str | None, assignments: tuple[str, ...],
-          model_names: list[str], lgmd_params_file: str | None, csv_out: bool,
+          jobs: int | None, model_names: list[str], tables: dict[str, Any], csv_out: bool,
           mcap_out: bool, plot_out: bool, junit_path: str | None, markdown_path: str | None,
           json_path: str | None, resume: bool, baseline_path: str | None,
           cache_dir: str | None, tolerance: int, executor: str, scheduler: str | None,
@@ -257,9 +248,7 @@ def batch(ctx: click.Context, folder: str, labels_path: str, out_dir: str | None
     configuration or I/O errors, 130 when interrupted (--resume continues).
     """
     started = time.perf_counter()
-    params = resolve_params(params_file, assignments)
-    built = build_models(model_names, params, lgmd_params_file)
-    tables = {"afvnn": params, **{m.name: m.params for m in built}}
+    build_models(model_names, tables)  # a table the model refuses fails here, not per video
     if executor != "dask" and (scheduler or dashboard):
         raise click.UsageError("--scheduler and --dashboard need --executor dask")
     if executor == "dask":
@@ -273,57 +262,58 @@ def batch(ctx: click.Context, folder: str, labels_path: str, out_dir: str | None
             check_writable(path)
     outputs = tuple(k for k, on in (("csv", csv_out), ("mcap", mcap_out), ("plot", plot_out))
                     if on)
-    out = _prepare_out(out_dir, outputs)
-    cache = str(_prepare_dir(cache_dir, "cache folder")) if cache_dir else None
-    entries = _entries(folder, labels_path)
-    runnable = [e for e in entries if e.path is not None]
-    stems = output_stems([e.name for e in runnable], out) if out and outputs else {}
-    extra = {m: t for m, t in tables.items() if m != "afvnn"}
-    tasks = {e.name: VideoTask(e.name, str(e.path), params, stems.get(e.name), outputs,
-                               tuple(model_names), e.truth, extra, cache) for e in runnable}
-    settings = run_settings(model_names, tables)
-    results: dict[str, list[VideoResult]] = {}
-    if resume and json_path and Path(json_path).exists():
-        results = reusable(read_json(json_path), list(tasks.values()), settings)
-    meta = dict(version=__version__, command=command_line(ctx), folder=str(folder),
-                labels=str(labels_path), **settings, tolerance=tolerance,
-                executor=executor, jobs=jobs or os.cpu_count())
+    if outputs and not out_dir:
+        raise click.UsageError("--csv, --mcap and --plot need --out DIR")
+    with output_dir(out_dir) as out:
+        cache = str(_prepare_dir(cache_dir, "cache folder")) if cache_dir else None
+        entries = _entries(folder, labels_path)
+        runnable = [e for e in entries if e.path is not None]
+        stems = output_stems([e.name for e in runnable], out) if out and outputs else {}
+        tasks = {e.name: VideoTask(e.name, str(e.path), tables, stems.get(e.name), outputs,
+                                   tuple(model_names), e.truth, cache) for e in runnable}
+        settings = run_settings(model_names, tables)
+        results: dict[str, list[VideoResult]] = {}
+        if resume and json_path and Path(json_path).exists():
+            results = reusable(read_json(json_path), list(tasks.values()), settings)
+        meta = dict(version=__version__, command=command_line(ctx), folder=str(folder),
+                    labels=str(labels_path), **settings, tolerance=tolerance,
+                    executor=executor, jobs=jobs or os.cpu_count())
 
-    def document(final: bool, interrupted: bool = False) -> Doc:
-        return _document(entries, results, tasks, final, {
-            **meta, "interrupted": interrupted, "complete": final and not interrupted,
-            "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-            "seconds": round(time.perf_counter() - started, 3)})
+        def document(final: bool, interrupted: bool = False) -> Doc:
+            return _document(entries, results, tasks, final, {
+                **meta, "interrupted": interrupted, "complete": final and not interrupted,
+                "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+                "seconds": round(time.perf_counter() - started, 3)})
 
-    todo = [t for name, t in tasks.items() if name not in results]
-    interrupted = False
-    show = progress_enabled(quiet)
-    frame_progress: list[Callable[[str, int], None] | None] = [None]
+        todo = [t for name, t in tasks.items() if name not in results]
+        interrupted = False
+        show = progress_enabled(quiet)
+        frame_progress: list[Callable[[str, int], None] | None] = [None]
 
-    def on_frames(name: str, count: int) -> None:
-        if frame_progress[0] is not None:
-            frame_progress[0](name, count)
+        def on_frames(name: str, count: int) -> None:
+            if frame_progress[0] is not None:
+                frame_progress[0](name, count)
 
-    # Local workers start here, before the progress display starts its thread.
-    finished = run_tasks(todo, jobs or os.cpu_count() or 1, on_frames if show else None,
-                         executor, scheduler, dashboard, _announce)
-    with closing(finished), batch_progress(show, runnable) as (frame_progress[0], on_video):
-        for done in results.values():
-            on_video(done)
-        try:
-            for result in finished:
-                results[result[0].name] = result
-                on_video(result)
-                if json_path:  # what completed so far, for --resume after a crash
-                    write_json(document(final=False), json_path)
-        except KeyboardInterrupt:
-            interrupted = True
-    doc = document(final=True, interrupted=interrupted)
-    for warning in write_reports(doc, markdown_path, junit_path, json_path):
-        click.echo(f"afvnn: warning: {warning}", err=True)
-    if not quiet:
-        print_results(doc)
-    _exit(doc, baseline, interrupted)
+        # Local workers start here, before the progress display starts its thread.
+        finished = run_tasks(todo, jobs or os.cpu_count() or 1, on_frames if show else None,
+                             executor, scheduler, dashboard, _announce)
+        with closing(finished), batch_progress(show, runnable) as (frame_progress[0], on_video):
+            for done in results.values():
+                on_video(done)
+            try:
+                for result in finished:
+                    results[result[0].name] = result
+                    on_video(result)
+                    if json_path:  # what completed so far, for --resume after a crash
+                        write_json(document(final=False), json_path)
+            except KeyboardInterrupt:
+                interrupted = True
+        doc = document(final=True, interrupted=interrupted)
+        for warning in write_reports(doc, markdown_path, junit_path, json_path):
+            click.echo(f"afvnn: warning: {warning}", err=True)
+        if not quiet:
+            print_results(doc)
+        _exit(doc, baseline, interrupted)
 
 
 def _announce(message: str) -> None:

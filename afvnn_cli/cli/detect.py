@@ -2,31 +2,22 @@
 
 from __future__ import annotations
 
-import contextlib
-import re
 import sys
-from collections.abc import Iterator
-from pathlib import Path
+from typing import Any
 
 import click
 from rich.table import Table
 
-from afvnn_cli.cli.common import (
-    console,
-    frame_progress,
-    param_options,
-    progress_enabled,
-    resolve_params,
-)
-from afvnn_cli.cli.model_options import build_models, model_options, per_model_path
-from afvnn_cli.errors import EXIT_INTERRUPTED, OutputError, VideoTruncatedError
+from afvnn_cli.cli.common import console, frame_progress, progress_enabled
+from afvnn_cli.cli.model_options import model_options
+from afvnn_cli.errors import EXIT_INTERRUPTED, VideoTruncatedError
 from afvnn_cli.evaluation.metrics import score_video
 from afvnn_cli.labels import read_labels
+from afvnn_cli.models import build_models
+from afvnn_cli.outputs import Outputs, file_stem, named_paths, output_dir
 from afvnn_cli.pipeline import RunResult, run_models
 from afvnn_cli.video import describe_source
-from afvnn_cli.writers.csv_writer import CSVWriter
-from afvnn_cli.writers.mcap_writer import MCAPWriter
-from afvnn_cli.writers.plot import MultiPlotWriter, PlotWriter, Region, TitleNote
+from afvnn_cli.writers.plot import Region, TitleNote
 
 
 def _seconds(result: RunResult, frame: int) -> str:
@@ -55,59 +46,6 @@ def print_summary(result: RunResult) -> None:
         table.add_row(str(i), f"{a}-{b}", f"{_seconds(result, a)} - {_seconds(result, b)}",
                       str(b - a + 1))
     console.print(table)
-
-
-@contextlib.contextmanager
-def output_dir(out: str | None) -> Iterator[Path | None]:
-    """``--out DIR``: an existing directory, or one created inside an existing parent.
-
-    A directory created here is removed again if the command fails while it is
-    still empty (say, the video cannot be opened).
-    """
-    if out is None:
-        yield None
-        return
-    d = Path(out)
-    if d.exists() and not d.is_dir():
-        raise OutputError(f"--out is not a directory: {d}")
-    created = not d.exists()
-    if created:
-        if not d.parent.is_dir():
-            raise OutputError(f"--out: parent directory does not exist: {d.parent}")
-        try:
-            d.mkdir()
-        except OSError as exc:
-            why = exc.strerror or exc
-            raise OutputError(f"cannot create output directory {d}: {why}") from None
-    try:
-        yield d
-    except BaseException:
-        if created:
-            with contextlib.suppress(OSError):
-                d.rmdir()  # succeeds only while empty
-        raise
-
-
-def _stem(source: str) -> str:
-    """Output file stem from the video's name (``camera 0`` -> ``camera_0``)."""
-    return re.sub(r"[^\w.-]+", "_", Path(describe_source(source)).stem) or "afvnn"
-
-
-def output_paths(source: str, out: Path | None, **paths: str | None) -> dict[str, Path]:
-    """Explicit output paths, and ``<out>/<stem>.<ext>`` for the ones not given.
-
-    ``paths`` maps an output kind (``csv``, ``mcap``, ``png``) to its option's value.
-    """
-    chosen = {kind: Path(p) for kind, p in paths.items() if p}
-    if out is not None:
-        for kind in paths:
-            chosen.setdefault(kind, out / f"{_stem(source)}.{kind}")
-    seen: dict[Path, str] = {}
-    for kind, p in chosen.items():
-        if p.resolve() in seen:
-            raise OutputError(f"the {seen[p.resolve()]} and {kind} outputs are the same file: {p}")
-        seen[p.resolve()] = kind
-    return chosen
 
 
 def true_regions(labels_file: str, source: str) -> list[Region] | None:
@@ -142,7 +80,6 @@ def score_note(truth: list[Region]) -> TitleNote:
 
 @click.command()
 @click.argument("source")
-@param_options
 @model_options
 @click.option("--csv", "csv_path", type=click.Path(dir_okay=False),
               help="Write the per-frame signals to this CSV. With several models the CSV "
@@ -162,8 +99,7 @@ def score_note(truth: list[Region]) -> TitleNote:
               help="Labels CSV (video,start_frame,end_frame): shade the video's true regions "
                    "in the plot and put success figures in its title.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar and no summary.")
-def detect(source: str, params_file: str | None, assignments: tuple[str, ...],
-           model_names: list[str], lgmd_params_file: str | None, csv_path: str | None,
+def detect(source: str, model_names: list[str], tables: dict[str, Any], csv_path: str | None,
            mcap_path: str | None, mcap_frames: bool,
            plot_path: str | None, out_dir: str | None, labels_file: str | None,
            quiet: bool) -> None:
@@ -175,36 +111,22 @@ def detect(source: str, params_file: str | None, assignments: tuple[str, ...],
     With --model lgmd (the Yue & Rind 2006 baseline, docs/lgmd.md) it has
     frame,time_s,membrane_potential,threshold,spike,ffi,alarm.
     """
-    params = resolve_params(params_file, assignments)
     if mcap_frames and not (mcap_path or out_dir):
         raise click.UsageError("--mcap-frames needs --mcap or --out")
     if labels_file and not (plot_path or out_dir):
         raise click.UsageError("--labels is used by the plot; give --plot or --out")
     truth = true_regions(labels_file, source) if labels_file else None
-    models = build_models(model_names, params, lgmd_params_file)
+    models = build_models(model_names, tables)
     with output_dir(out_dir) as out:
-        paths = output_paths(source, out, csv=csv_path, mcap=mcap_path, png=plot_path)
+        paths = named_paths(file_stem(describe_source(source)), out,
+                            {"csv": csv_path, "mcap": mcap_path, "plot": plot_path})
+        outputs = Outputs(paths, tuple(model_names), truth,
+                          score_note(truth) if truth is not None else None, mcap_frames)
+        written = outputs.written()
         # Every writer checks its path now, before a single frame is decoded.
-        sinks_per_model, written = [], []
-        note = score_note(truth) if truth is not None else None
-        # Several models share one PNG (a panel each) instead of a PNG per model.
-        shared = (MultiPlotWriter(paths.pop("png"), [m.name for m in models], truth, note)
-                  if "png" in paths and len(models) > 1 else None)
-        if shared is not None:
-            written.append(shared.path)
-        for model in models:
-            mine = {kind: per_model_path(p, model.name, len(models)) for kind, p in paths.items()}
-            written += mine.values()
-            sinks = [shared.sink(model.name)] if shared is not None else []
-            if "csv" in mine:
-                sinks.append(CSVWriter(mine["csv"]))
-            if "mcap" in mine:
-                sinks.append(MCAPWriter(mine["mcap"], frames=mcap_frames))
-            if "png" in mine:
-                sinks.append(PlotWriter(mine["png"], truth, note))
-            sinks_per_model.append(sinks)
+        sinks = outputs.sinks()
         with frame_progress(progress_enabled(quiet), "detect") as progress:
-            results = run_models(source, models, sinks_per_model, progress)
+            results = run_models(source, models, sinks, progress)
     if not quiet:
         for result in results:
             if len(results) > 1:

@@ -1,85 +1,79 @@
-"""``--model`` and ``--lgmd-params``: choosing one or several models for one decode.
+"""The options that choose the models and their parameters, shared by ``detect`` and ``batch``.
 
-Shared by ``afvnn detect`` and any command that runs models over videos
-(``build_models`` then :func:`afvnn_cli.pipeline.run_models`).
+``--params FILE`` and ``--set KEY=VALUE`` (bare keys: the primary model's;
+``--set lgmd.T_s=0.8``: another model's), ``--model NAMES`` for one or several
+models over one decode, and ``--NAME-params FILE`` for each other registered
+model. The command receives ``model_names`` and ``tables`` (each model's
+parameter table, :func:`afvnn_cli.models.resolve_tables`).
 """
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import click
 
-from afvnn_cli.models import MODELS, Model, make_model
-from afvnn_cli.models.lgmd_params import LgmdParams
-from afvnn_cli.params import Params, load_params
+from afvnn_cli.models import MODELS, PRIMARY, model_class, parse_model_names, resolve_tables
+from afvnn_cli.params import describe
 
 
-def parse_model_names(text: str) -> list[str]:
-    """``"afvnn,lgmd"`` -> ``["afvnn", "lgmd"]``; unknown or repeated names are an error.
-
-    Raises
-    ------
-    click.BadParameter
-        Shown by the CLI as one usage-error line (exit 2).
-    """
-    names = [n.strip() for n in text.split(",")]
-    for name in names:
-        if name not in MODELS:
-            raise click.BadParameter(
-                f"unknown model {name!r}; choose from {', '.join(MODELS)} "
-                "(several: comma-separated, e.g. afvnn,lgmd)"
-            )
-    if len(set(names)) != len(names):
-        raise click.BadParameter(f"a model is named twice in {text!r}")
-    return names
+def _set_help() -> str:
+    keys = ", ".join(row[0] for row in describe(model_class(PRIMARY).table))
+    others = [m for m in MODELS if m != PRIMARY]
+    example = f" Another model's keys take its name: --set {others[0]}.KEY=VALUE." if others else ""
+    return (f"Override one parameter, e.g. --set tau=0.3 (repeatable). Keys: {keys}."
+            f"{example} See 'afvnn params show --model NAME'.")
 
 
 def _model_callback(ctx: click.Context, param: click.Parameter, value: str) -> list[str]:
-    return parse_model_names(value)
+    try:
+        return parse_model_names(value)
+    except ValueError as exc:
+        raise click.BadParameter(str(exc)) from None
+
+
+def _file_kwarg(model: str) -> str:
+    return f"{model}_params_file"
 
 
 def model_options(f: Callable[..., Any]) -> Callable[..., Any]:
-    """``--model NAMES`` (resolved to ``model_names: list[str]``) and ``--lgmd-params FILE``."""
-    f = click.option("--lgmd-params", "lgmd_params_file", type=click.Path(dir_okay=False),
-                     help="LGMD parameter YAML (keys as in configs/lgmd.yaml); default: "
-                          "the values of configs/lgmd.yaml.")(f)
-    f = click.option("--model", "model_names", default="afvnn", show_default=True,
-                     callback=_model_callback, metavar="afvnn|lgmd|afvnn,lgmd",
-                     help="Model(s) to run over one decode of the video. --params/--set "
-                          "apply to afvnn, --lgmd-params to lgmd.")(f)
-    return f
+    """``--params``, ``--set``, ``--model`` and ``--NAME-params``, resolved to ``tables``.
 
-
-def build_models(names: list[str], afvnn_params: Params,
-                 lgmd_params_file: str | None) -> list[Model]:
-    """One model per name, each with its own parameter table.
-
-    Raises
-    ------
-    click.UsageError
-        ``--lgmd-params`` was given but lgmd is not among ``names``.
-    ParamError
-        The LGMD parameter file is missing or invalid.
+    The decorated command is called with ``model_names: list[str]`` and
+    ``tables: dict[str, ParamTable]`` instead of the raw option values (which
+    stay in ``ctx.params``).
     """
-    if lgmd_params_file and "lgmd" not in names:
-        raise click.UsageError("--lgmd-params needs --model lgmd (or afvnn,lgmd)")
-    tables: dict[str, Any] = {
-        "afvnn": afvnn_params,
-        "lgmd": load_params(lgmd_params_file, cls=LgmdParams),
-    }
-    return [make_model(name, tables.get(name)) for name in names]
+    others = [m for m in MODELS if m != PRIMARY]
 
+    @functools.wraps(f)
+    def command(*args: Any, **kwargs: Any) -> Any:
+        files = {PRIMARY: kwargs.pop("params_file")}
+        files.update({m: kwargs.pop(_file_kwarg(m)) for m in others})
+        assignments = kwargs.pop("assignments")
+        names = kwargs["model_names"]
+        for m, path in files.items():
+            if path and m not in names and m != PRIMARY:
+                raise click.UsageError(f"--{m}-params needs --model {m} (or {PRIMARY},{m})")
+        kwargs["tables"] = resolve_tables(names, files, assignments)
+        return f(*args, **kwargs)
 
-def per_model_path(path: str, model: str, n_models: int) -> Path:
-    """Output path for ``model``: ``path`` itself for one model, else ``stem.model.suffix``.
-
-    >>> per_model_path("out/run.csv", "lgmd", 2).as_posix()
-    'out/run.lgmd.csv'
-    """
-    p = Path(path)
-    if n_models == 1:
-        return p
-    return p.with_name(f"{p.stem}.{model}{p.suffix}")
+    for m in reversed(others):
+        command = click.option(
+            f"--{m}-params", _file_kwarg(m), type=click.Path(dir_okay=False),
+            help=f"{m.upper()} parameter YAML (see 'afvnn params show --model {m} --yaml'); "
+                 "default: its defaults.")(command)
+    names = "|".join(MODELS)
+    command = click.option(
+        "--model", "model_names", default=PRIMARY, show_default=True,
+        callback=_model_callback, metavar=f"{names}|{','.join(list(MODELS)[:2])}",
+        help="Model(s) to run over one decode of the video. --params and bare --set keys "
+             f"apply to {PRIMARY}; --NAME-params and --set NAME.KEY=VALUE to model NAME.")(command)
+    command = click.option("--set", "assignments", multiple=True, metavar="KEY=VALUE",
+                           help=_set_help())(command)
+    command = click.option(
+        "--params", "params_file", type=click.Path(dir_okay=False),
+        help="Parameter YAML (keys as in configs/table1.yaml; keys left out keep their "
+             "defaults: the paper's Table 1 and the readings of docs/model.md).")(command)
+    return command

@@ -6,12 +6,12 @@ import click
 import yaml
 from rich.table import Table
 
-from afvnn_cli.cli.common import console, resolve_params
-from afvnn_cli.models import PARAM_TABLES
+from afvnn_cli.cli.common import console
+from afvnn_cli.models import MODELS, PRIMARY, model_class, resolve_tables
 from afvnn_cli.params import describe, format_value, load_params
 
-_model = click.option("--model", type=click.Choice(sorted(PARAM_TABLES)), default="afvnn",
-                      show_default=True, help="Whose table: AFVNN's or the LGMD baseline's.")
+_model = click.option("--model", type=click.Choice(sorted(MODELS)), default=PRIMARY,
+                      show_default=True, help="Whose table.")
 
 
 @click.group()
@@ -32,8 +32,8 @@ def show(model: str, params_file: str | None, assignments: tuple[str, ...],
 
     A '*' marks a value that differs from the default.
     """
-    cls = PARAM_TABLES[model]
-    p = resolve_params(params_file, assignments, cls)
+    cls = model_class(model).table
+    p = resolve_tables([model], {model: params_file}, assignments, primary=model)[model]
     values = p.to_dict()
     if as_yaml:
         click.echo(yaml.safe_dump(values, sort_keys=False), nl=False)
@@ -53,5 +53,5 @@ def show(model: str, params_file: str | None, assignments: tuple[str, ...],
 @click.argument("file", type=click.Path(dir_okay=False))
 def validate_cmd(model: str, file: str) -> None:
     """Check FILE; exit 0 when valid, 2 with the offending key when not."""
-    load_params(file, cls=PARAM_TABLES[model])
+    load_params(file, cls=model_class(model).table)
     console.print(f"{file}: valid {model} parameters")

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import re
 from pathlib import Path
 from typing import Any
@@ -12,7 +11,7 @@ from click.core import ParameterSource
 from rich.table import Table
 
 from afvnn_cli.cli.common import console
-from afvnn_cli.errors import OutputError
+from afvnn_cli.outputs import output_dir
 from afvnn_cli.synth import SCENARIOS, SynthError, render, scenario
 from afvnn_cli.synth.spec import describe
 from afvnn_cli.synth.suite import SUITES, Entry, suite
@@ -46,21 +45,6 @@ def parse_sets(assignments: tuple[str, ...], names: list[str]) -> dict[str, dict
         for n in takers:
             chosen[n][key] = value.strip()
     return chosen
-
-
-def prepare_outdir(outdir: str) -> Path:
-    """Create OUTDIR if needed and check that it can be written."""
-    path = Path(outdir)
-    if path.exists() and not path.is_dir():
-        raise OutputError(f"output path is not a directory: {path}")
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OutputError(f"cannot create output directory {path}: "
-                          f"{exc.strerror or exc}") from None
-    if not os.access(path, os.W_OK | os.X_OK):
-        raise OutputError(f"output directory is not writable: {path}")
-    return path
 
 
 def print_list() -> None:
@@ -148,11 +132,12 @@ def synth(outdir: str | None, names: tuple[str, ...], stem: str | None, seed: in
         stream, regions = render(e.scenario, size=e.size, frames=e.frames, fps=e.fps,
                                  seed=seed, **{**e.params, **sets[e.scenario]})
         jobs.append((f"{e.stem}.{fmt}", stream, regions, e))
-    out = prepare_outdir(outdir)
-    for filename, stream, regions, e in jobs:
-        fps, size = e.fps, e.size
-        count = write_video(out / filename, stream, fps, size)
-        update_labels(out / "labels.csv", {filename: regions})
-        if not quiet:
-            click.echo(f"wrote {out / filename}: {count} frames {size[0]}x{size[1]} "
-                       f"@ {fps:g} fps, {_region_text(regions)}")
+    with output_dir(outdir, "OUTDIR") as out:
+        assert out is not None
+        for filename, stream, regions, e in jobs:
+            fps, size = e.fps, e.size
+            count = write_video(out / filename, stream, fps, size)
+            update_labels(out / "labels.csv", {filename: regions})
+            if not quiet:
+                click.echo(f"wrote {out / filename}: {count} frames {size[0]}x{size[1]} "
+                           f"@ {fps:g} fps, {_region_text(regions)}")

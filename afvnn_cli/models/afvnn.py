@@ -15,6 +15,7 @@ from afvnn_cli.avcdm.looming import (
 )
 from afvnn_cli.avcdm.spiking import AdaptiveThreshold
 from afvnn_cli.core.network import AFVNN
+from afvnn_cli.models.base import PlotStyle
 from afvnn_cli.params import Params
 
 
@@ -22,6 +23,8 @@ class AFVNNModel:
     """The paper's system: AFVNN's membrane potential, then AVCDM's spikes and alarms."""
 
     name = "afvnn"
+    table = Params
+    style = PlotStyle(potential_label="membrane potential Y_lob")
     columns = (
         "membrane_potential",
         "threshold",
@@ -59,6 +62,10 @@ class AFVNNModel:
         """
         self._fps = fps
         self.reset()
+
+    @property
+    def frame_size(self) -> tuple[int, int]:
+        return self.params.width, self.params.height
 
     def reset(self) -> None:
         P = self.params

@@ -2,9 +2,25 @@
 
 from __future__ import annotations
 
-from typing import Any, Protocol
+from dataclasses import dataclass
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
+
+
+@dataclass(frozen=True)
+class PlotStyle:
+    """How the PNG plot draws a model's signal panel.
+
+    ``potential`` and ``threshold`` name the model's columns drawn as the
+    potential curve and its threshold; the labels are their legend entries.
+    """
+
+    alarm_color: str = "#d62728"
+    potential_label: str = "membrane potential"
+    threshold_label: str = "threshold"
+    potential: str = "membrane_potential"
+    threshold: str = "threshold"
 
 
 class Model(Protocol):
@@ -13,19 +29,34 @@ class Model(Protocol):
     Attributes
     ----------
     name
-        Short name, e.g. ``"afvnn"``.
+        Short name, e.g. ``"afvnn"``: the ``--model`` value and the prefix of its
+        ``--set`` keys (``--set lgmd.T_s=0.8``).
+    table
+        The class of its parameter table (a :class:`~afvnn_cli.params.ParamTable`).
+    style
+        How the plot draws it.
     columns
-        The per-frame CSV columns it produces, after ``frame,time_s``.
+        The per-frame CSV columns it produces, after ``frame,time_s``; ``alarm``
+        among them gives the collision regions.
     debug_columns
         Extra per-frame values for MCAP and debugging, not in the CSV.
     params
-        Its parameter table (a dataclass with ``to_dict()``).
+        Its parameter table, an instance of ``table``.
+    frame_size
+        ``(width, height)`` of the gray frames it is fed.
     """
 
-    name: str
+    name: ClassVar[str]
+    table: ClassVar[type[Any]]
+    style: ClassVar[PlotStyle]
     columns: tuple[str, ...]
     debug_columns: tuple[str, ...]
     params: Any
+
+    def __init__(self, params: Any = None, batch: int = 1) -> None: ...
+
+    @property
+    def frame_size(self) -> tuple[int, int]: ...
 
     def step(self, frames: np.ndarray) -> dict[str, np.ndarray]:
         """Feed frames ``(B, H, W)``; returns each column as an array of shape ``(B,)``."""

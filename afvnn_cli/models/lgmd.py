@@ -13,6 +13,7 @@ import cv2
 import numpy as np
 
 from afvnn_cli.avcdm.alarm import SpikeWindow
+from afvnn_cli.models.base import PlotStyle
 from afvnn_cli.models.lgmd_params import LgmdParams
 
 # float64 rounds 1/(1+exp(-x)) to exactly 1 for x > ~36.7; kappa is kept in the
@@ -183,6 +184,9 @@ class LgmdModel:
     """
 
     name = "lgmd"
+    table = LgmdParams
+    style = PlotStyle(alarm_color="#1f3fbf", potential_label="LGMD potential κ",
+                      threshold_label="spike threshold T_s")
     columns = ("membrane_potential", "threshold", "spike", "ffi", "alarm")
     debug_columns = ("K", "ffi_value", "omega", "kept_cells", "raw_spike")
 
@@ -195,6 +199,10 @@ class LgmdModel:
         self._weighted_kernel = (self.params.W_I * np.asarray(
             self.params.inhibition_kernel, dtype=np.float64)).astype(self._dtype)
         self.reset()
+
+    @property
+    def frame_size(self) -> tuple[int, int]:
+        return self.params.width, self.params.height
 
     def reset(self) -> None:
         self._buf: dict[str, np.ndarray] | None = None

@@ -5,13 +5,16 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
+from afvnn_cli.models.base import PlotStyle
+
 
 @dataclass
 class RunInfo:
     """Facts about one run, known before the first frame.
 
     ``columns`` are the CSV columns (``frame``, ``time_s`` then the model's);
-    ``debug_columns`` the extra per-record values some writers keep.
+    ``debug_columns`` the extra per-record values some writers keep; ``style``
+    how the plot draws the model.
     """
 
     source: str
@@ -25,6 +28,7 @@ class RunInfo:
     debug_columns: tuple[str, ...] = ()
     version: str = ""
     extra: dict[str, Any] = field(default_factory=dict)
+    style: PlotStyle = field(default_factory=PlotStyle)
 
 
 class Sink(Protocol):

@@ -34,18 +34,13 @@ Region = tuple[int, int]
 # Called at close with (detected regions, frames processed, fps) -> the title's note.
 TitleNote = Callable[[list[Region], int, "float | None"], "str | None"]
 
+#: The single-model plot's alarm shading; in a multi-model plot each model's
+#: :class:`~afvnn_cli.models.base.PlotStyle` gives its own.
 ALARM_COLOR = "#d62728"
 TRUTH_COLOR = "#2ca02c"
-#: Alarm shading per model in a multi-model plot (AFVNN keeps the single-model colour).
-MODEL_ALARM_COLORS = {"afvnn": ALARM_COLOR, "lgmd": "#1f3fbf"}
-#: Legend names of the potential and threshold curves per model.
-SIGNAL_NAMES = {"afvnn": ("membrane potential Y_lob", "threshold"),
-                "lgmd": ("LGMD potential κ", "spike threshold T_s")}
-_DEFAULT_NAMES = ("membrane potential", "threshold")
 SHADE_ALPHA = 0.25
 INDICATOR_COLORS = {"direction_ok": "#9467bd", "spike_ok": "#ff7f0e"}
-_KEPT = ("frame", "membrane_potential", "threshold", "spike", "direction_h", "direction_v",
-         "direction_ok", "spike_ok", "alarm")
+_KEPT = ("frame", "spike", "direction_h", "direction_v", "direction_ok", "spike_ok", "alarm")
 
 
 def _finite(values: Sequence[float]) -> np.ndarray:
@@ -101,7 +96,9 @@ class PlotWriter:
 
     def open(self, info: RunInfo) -> None:
         self.info = info
-        self._data = {k: [] for k in _KEPT if k in (*info.columns, *info.debug_columns)}
+        style = info.style
+        kept = (*_KEPT, style.potential, style.threshold)
+        self._data = {k: [] for k in kept if k in (*info.columns, *info.debug_columns)}
 
     def write(self, record: dict[str, Any], frame: Any = None) -> None:
         for k, values in self._data.items():
@@ -147,10 +144,11 @@ class PlotWriter:
                        alarm_color: str = ALARM_COLOR) -> None:
         from matplotlib.patches import Patch
 
-        d = self._data
-        potential, threshold = SIGNAL_NAMES.get(self.info.model, _DEFAULT_NAMES)
-        self._line(ax, frames, "membrane_potential", color="black", lw=1.4, label=potential)
-        self._line(ax, frames, "threshold", color="#1f77b4", lw=1.0, ls="--", label=threshold)
+        d, style = self._data, self.info.style
+        self._line(ax, frames, style.potential, color="black", lw=1.4,
+                   label=style.potential_label)
+        self._line(ax, frames, style.threshold, color="#1f77b4", lw=1.0, ls="--",
+                   label=style.threshold_label)
         if "spike" in d:
             spikes = frames[np.asarray(d["spike"], dtype=bool)]
             # Ticks in axes coordinates along the bottom, so they never hide the curves.
@@ -163,10 +161,10 @@ class PlotWriter:
         ax.legend(handles=handles, loc="upper left", fontsize=8, ncol=len(handles))
         ax.set_ylabel("membrane potential / threshold")
         ax.grid(alpha=0.3)
-        if "membrane_potential" in d and len(d["membrane_potential"]):
+        if style.potential in d and len(d[style.potential]):
             # Eq. (9)'s threshold |Yhat| + tau can jump far above the potential (Ybar ~ 0);
             # scale to the potential so that it stays readable and cut the threshold off.
-            y = _finite(d["membrane_potential"])
+            y = _finite(d[style.potential])
             lo, hi = min(np.nanmin(y), 0.0), max(np.nanmax(y), 0.5)
             ax.set_ylim(lo - 0.1 * (hi - lo), hi + 0.6 * (hi - lo))
 
@@ -299,7 +297,7 @@ class MultiPlotWriter:
                             gridspec_kw={"height_ratios": ratios})[:, 0]
         lines = []
         for ax, part in zip(axes, parts, strict=False):
-            color = MODEL_ALARM_COLORS.get(part.model, ALARM_COLOR)
+            color = part.info.style.alarm_color
             frames = np.asarray(part._data.get("frame", []), dtype=float)
             if self.true_regions:
                 _shade(ax, self.true_regions, TRUTH_COLOR)
@@ -311,8 +309,7 @@ class MultiPlotWriter:
                          + (f" ({note})" if note else ""))
         if steering is not None:
             frames = np.asarray(steering._data.get("frame", []), dtype=float)
-            _shade(axes[-1], steering.detected(),
-                   MODEL_ALARM_COLORS.get(steering.model, ALARM_COLOR))
+            _shade(axes[-1], steering.detected(), steering.info.style.alarm_color)
             steering._direction_panel(axes[-1], frames)
         parts[0]._axes(axes[0], axes[-1], np.asarray(parts[0]._data.get("frame", []), float))
         title = [f"{parts[0].info.source}{_truth_text(self.true_regions)}", *lines]
