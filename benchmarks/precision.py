@@ -22,7 +22,7 @@ import numpy as np
 
 from afvnn_cli.batch import find_videos
 from afvnn_cli.frame_cache import load_frames
-from afvnn_cli.models import PARAM_TABLES, make_model
+from afvnn_cli.models import make_model, model_class
 from afvnn_cli.regions import regions_from_flags
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -57,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cache", type=Path, help="frame cache of the real clips (default: a "
                     "temporary folder)")
     args = ap.parse_args(argv)
-    table = PARAM_TABLES[args.model]
+    table = model_class(args.model).table
     p64, p32 = table(precision="float64"), table(precision="float32")
     decisions = DECISIONS[args.model]
 
