@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import errno
+import json
 import math
 import os
 import signal
@@ -361,6 +362,24 @@ def test_labelled_video_missing_from_the_folder(folder: Path, tmp_path: Path) ->
     labels.write_text(f"{HEADER}clip.avi,20,25\ngone.avi,1,2\n")
     res = invoke("batch", str(folder), "--labels", str(labels), "--jobs", "1", "-q")
     assert error_line(res, 1) == "1 video(s) missing or not decodable"
+
+
+def test_a_region_past_the_end_is_clipped_with_one_warning(folder: Path, clip: Path,
+                                                          tmp_path: Path) -> None:
+    labels = tmp_path / "labels.csv"
+    end = "1" + "0" * 23  # scoring frame by frame never finished
+    labels.write_text(f"{HEADER}clip.avi,20,{end}\n")
+    warning = (f"afvnn: warning: {labels}: row clip.avi,20,{end} runs past the last frame "
+               "of the video (29); scored as 20-29\n")
+    out = tmp_path / "r.json"
+    res = invoke("batch", str(folder), "--labels", str(labels), "--jobs", "1", "-q",
+                 "--json", str(out))
+    assert res.exit_code == 0 and res.stderr == warning
+    metrics = json.loads(out.read_text())["videos"][0]["metrics"]
+    assert metrics["fn"] + metrics["tp"] == 10  # frames 20-29
+    res = invoke("detect", str(clip), "--labels", str(labels), "--plot",
+                 str(tmp_path / "p.png"), "-q")
+    assert res.exit_code == 0 and res.stderr == warning
 
 
 def test_detect_labels_without_the_video_warns_and_plots(clip: Path, tmp_path: Path) -> None:

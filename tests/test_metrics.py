@@ -4,7 +4,15 @@ from __future__ import annotations
 
 import pytest
 
-from afvnn_cli.evaluation.metrics import FOUND, MISSED, PARTIAL, f1_score, score_video, totals
+from afvnn_cli.evaluation.metrics import (
+    FOUND,
+    MISSED,
+    PARTIAL,
+    clip_to_video,
+    f1_score,
+    score_video,
+    totals,
+)
 
 # The paper's Tables 2 and 3 in its 1-based frames: video -> (frames, true regions,
 # AVCDM regions and success %, AVNS regions and success %).
@@ -159,3 +167,25 @@ def test_totals_of_nothing() -> None:
     t = totals([])
     assert t.videos == 0 and t.success is None and t.precision is None
     assert t.median_latency_frames is None
+
+
+def test_scoring_is_arithmetic_whatever_the_regions_length() -> None:
+    frames, end = 10**12, 10**15  # a per-frame count would never finish
+    s = score_video([(10, end)], [(0, 10**11)], frames, None)
+    tp = 10**11 - 9  # frames 10 .. 10**11
+    assert (s.tp, s.fp, s.fn) == (tp, 10, (frames - 10) - tp)
+    assert s.truth == ((10, frames - 1),)  # clipped to the video
+    assert s.regions[0].coverage == tp / (frames - 10)
+    assert s.regions[0].outcome == PARTIAL  # 10 % covered
+
+
+def test_true_regions_past_the_end_are_clipped_or_left_out() -> None:
+    clipped = score_video([(20, 10**23), (40, 50)], [(22, 29)], 30, 25.0)
+    assert clipped == score_video([(20, 29)], [(22, 29)], 30, 25.0)
+    assert clip_to_video([(1, 5), (20, 10**23), (40, 50)], 30) == [
+        ((20, 10**23), (20, 29)), ((40, 50), None)]
+
+
+def test_negative_frames_are_refused() -> None:
+    with pytest.raises(ValueError, match="0 <= start"):
+        score_video([(-3, 4)], [], 10, None)

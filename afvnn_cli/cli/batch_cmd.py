@@ -37,7 +37,7 @@ from afvnn_cli.errors import (
     OutputError,
     VideoError,
 )
-from afvnn_cli.evaluation.metrics import VideoScore, totals
+from afvnn_cli.evaluation.metrics import VideoScore, clip_warnings, totals
 from afvnn_cli.evaluation.reports import (
     headers,
     model_names,
@@ -298,11 +298,14 @@ def batch(ctx: click.Context, folder: str, labels_path: str, out_dir: str | None
         finished = run_tasks(todo, jobs or os.cpu_count() or 1, on_frames if show else None,
                              executor, scheduler, dashboard, _announce)
         with closing(finished), batch_progress(show, runnable) as (frame_progress[0], on_video):
+            by_name = {e.name: e for e in entries}
             for done in results.values():
+                warn_clipped(labels_path, by_name[done[0].name].truth, done[0])
                 on_video(done)
             try:
                 for result in finished:
                     results[result[0].name] = result
+                    warn_clipped(labels_path, by_name[result[0].name].truth, result[0])
                     on_video(result)
                     if json_path:  # what completed so far, for --resume after a crash
                         write_json(document(final=False), json_path)
@@ -314,6 +317,14 @@ def batch(ctx: click.Context, folder: str, labels_path: str, out_dir: str | None
         if not quiet:
             print_results(doc)
         _exit(doc, baseline, interrupted)
+
+
+def warn_clipped(labels_path: str, truth: list[tuple[int, int]] | None,
+                 result: VideoResult) -> None:
+    """One warning per labelled region that runs past the end of the video that ran."""
+    if truth is not None and not result.error and result.frames > 0:
+        for line in clip_warnings(labels_path, result.name, truth, result.frames):
+            click.echo(f"afvnn: warning: {line}", err=True)
 
 
 def _announce(message: str) -> None:

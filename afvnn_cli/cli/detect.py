@@ -11,7 +11,7 @@ from rich.table import Table
 from afvnn_cli.cli.common import console, frame_progress, progress_enabled
 from afvnn_cli.cli.model_options import model_options
 from afvnn_cli.errors import EXIT_INTERRUPTED, VideoTruncatedError
-from afvnn_cli.evaluation.metrics import score_video
+from afvnn_cli.evaluation.metrics import clip_warnings, score_video
 from afvnn_cli.labels import read_labels
 from afvnn_cli.models import build_models
 from afvnn_cli.outputs import Outputs, file_stem, named_paths, output_dir
@@ -135,6 +135,9 @@ def detect(source: str, model_names: list[str], tables: dict[str, Any], csv_path
         if written:
             console.print("wrote " + ", ".join(str(p) for p in written))
     result = results[0]
+    if truth and result.frames > 0 and labels_file:
+        for line in clip_warnings(labels_file, describe_source(source), truth, result.frames):
+            click.echo(f"afvnn: warning: {line}", err=True)
     if result.interrupted:
         click.echo("afvnn: error: interrupted; outputs hold the frames processed", err=True)
         sys.exit(EXIT_INTERRUPTED)

@@ -162,20 +162,69 @@ def f1_score(precision: float | None, recall: float | None) -> float | None:
     return 2 * precision * recall / total if total else 0.0
 
 
-def _frames(regions: Iterable[Region], frames: int) -> set[int]:
-    return {f for a, b in regions for f in range(max(a, 0), min(b, frames - 1) + 1)}
+def _union(regions: Iterable[Region], frames: int | None = None) -> list[Region]:
+    """The frames of ``regions`` (clipped to ``0 .. frames-1``) as sorted disjoint runs.
+
+    Counting is arithmetic on these runs, never frame by frame, so a region's length
+    costs nothing (a label may say frame 10**23).
+    """
+    runs: list[Region] = []
+    for a, b in sorted(regions):
+        if frames is not None:
+            a, b = max(a, 0), min(b, frames - 1)
+        if b < a:
+            continue
+        if runs and a <= runs[-1][1] + 1:
+            runs[-1] = (runs[-1][0], max(runs[-1][1], b))
+        else:
+            runs.append((a, b))
+    return runs
+
+
+def _size(runs: Sequence[Region]) -> int:
+    return sum(b - a + 1 for a, b in runs)
+
+
+def _common(x: Sequence[Region], y: Sequence[Region]) -> int:
+    """Frames shared by two lists of sorted disjoint runs."""
+    i = j = total = 0
+    while i < len(x) and j < len(y):
+        total += _overlap(x[i], y[j])
+        if x[i][1] < y[j][1]:
+            i += 1
+        else:
+            j += 1
+    return total
+
+
+def clip_to_video(truth: Iterable[Region], frames: int) -> list[tuple[Region, Region | None]]:
+    """The labelled regions that run past a video of ``frames`` frames, and what is scored.
+
+    Each item is ``(region, clipped)``, ``clipped`` None when the region starts after
+    the last frame (it is then ignored). Regions inside the video are not listed.
+    """
+    last = frames - 1
+    return [((a, b), (a, last) if a <= last else None) for a, b in truth if b > last]
+
+
+def clip_warnings(labels: str, video: str, truth: Iterable[Region], frames: int) -> list[str]:
+    """One warning per row of ``labels`` for ``video`` that :func:`clip_to_video` clips."""
+    last = frames - 1
+    return [f"{labels}: row {video},{a},{b} runs past the last frame of the video ({last}); "
+            + (f"scored as {a}-{last}" if clipped else "ignored")
+            for (a, b), clipped in clip_to_video(truth, frames)]
 
 
 def _overlap(a: Region, b: Region) -> int:
     return max(0, min(a[1], b[1]) - max(a[0], b[0]) + 1)
 
 
-def _score_region(true: Region, detected: Sequence[Region], alarmed: set[int],
+def _score_region(true: Region, detected: Sequence[Region], alarmed: Sequence[Region],
                   fps: float | None, tolerance: int) -> RegionScore:
     s, e = true
     wide = (s - tolerance, e + tolerance)
     touching = tuple(d for d in detected if _overlap(d, wide))
-    coverage = sum(1 for f in range(s, e + 1) if f in alarmed) / (e - s + 1)
+    coverage = _common(alarmed, [true]) / (e - s + 1)
     early = [d[0] for d in detected if _overlap(d, (s - tolerance, e))]
     first = max(min(early), s - tolerance) if early else None
     latency = e - first if first is not None else None
@@ -203,7 +252,9 @@ def score_video(truth: list[Region], detected: list[Region], frames: int, fps: f
     truth, detected
         0-based inclusive ``(start, end)`` regions; ``truth == []`` is a negative.
     frames
-        Frames in the video; frame counts are clipped to ``0 .. frames-1``.
+        Frames in the video; frame counts are clipped to ``0 .. frames-1``, and so
+        are true regions (one starting after the last frame is left out; see
+        :func:`clip_to_video`).
     fps
         Frame rate for latencies in seconds; None when the video carries none.
     tolerance
@@ -213,10 +264,14 @@ def score_video(truth: list[Region], detected: list[Region], frames: int, fps: f
     """
     if tolerance < 0:
         raise ValueError(f"tolerance must be >= 0, got {tolerance}")
+    if any(a < 0 or b < a for a, b in (*truth, *detected)):
+        raise ValueError("regions must be (start, end) with 0 <= start <= end")
     truth_t = tuple(sorted((int(a), int(b)) for a, b in truth))
+    if frames > 0:  # a region past the video's end is scored as far as the video goes
+        truth_t = tuple((a, min(b, frames - 1)) for a, b in truth_t if a < frames)
     det_t = tuple(sorted((int(a), int(b)) for a, b in detected))
-    alarmed = _frames(det_t, frames)
-    labelled = _frames(truth_t, frames)
+    alarmed = _union(det_t, frames)
+    labelled = _union(truth_t, frames)
     regions = tuple(_score_region(t, det_t, alarmed, fps, tolerance) for t in truth_t)
     false_alarms = tuple(
         d for d in det_t
@@ -225,7 +280,7 @@ def score_video(truth: list[Region], detected: list[Region], frames: int, fps: f
     return VideoScore(
         frames=frames, fps=fps, tolerance=tolerance, truth=truth_t, detected=det_t,
         regions=regions, false_alarms=false_alarms,
-        tp=len(alarmed & labelled), fp=len(alarmed - labelled), fn=len(labelled - alarmed),
+        tp=(tp := _common(alarmed, labelled)), fp=_size(alarmed) - tp, fn=_size(labelled) - tp,
     )
 
 
