@@ -12,6 +12,7 @@ import os
 os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
 os.environ.setdefault("OPENCV_LOG_LEVEL", "ERROR")
 
+from afvnn_cli.csv_reader import read_csv
 from afvnn_cli.mcap_reader import read_mcap, read_mcap_metadata
 from afvnn_cli.params import Params, load_params
 from afvnn_cli.pipeline import RunResult, detect, run
@@ -25,6 +26,7 @@ __all__ = [
     "collision_regions",
     "detect",
     "load_params",
+    "read_csv",
     "read_mcap",
     "read_mcap_metadata",
     "run",

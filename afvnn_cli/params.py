@@ -92,7 +92,7 @@ class ParamTable:
 
 @dataclass(frozen=True)
 class Params(ParamTable):
-    """AFVNN and AVCDM parameters; see ``configs/table1.yaml`` and ``docs/model.md``."""
+    """AFVNN and AVCDM parameters; see ``afvnn_cli/configs/table1.yaml`` and ``docs/model.md``."""
 
     # --- Table 1 of the paper -------------------------------------------------
     A_l: float = _p(5.0, "Eq. (4), (13), (14): lamina decay coefficient", source="paper",
@@ -299,8 +299,33 @@ def from_mapping(data: Mapping[str, Any], base: Any = None, cls: type[Any] = Par
     return dataclasses.replace(base if base is not None else cls(), **changes)
 
 
+#: The parameter tables shipped inside the package, usable by name (``--params literal``).
+CONFIG_DIR = Path(__file__).parent / "configs"
+
+
+def packaged_configs() -> dict[str, Path]:
+    """Name -> path of every shipped parameter table (``table1``, ``literal``, ``lgmd``)."""
+    return {p.stem: p for p in sorted(CONFIG_DIR.glob("*.yaml"))}
+
+
+def config_path(path: str | Path) -> Path:
+    """A ``--params`` value as a file: an existing path, else a shipped table's name.
+
+    A path that exists always wins, so a file of one's own is never shadowed; a
+    bare word (``literal``, or ``literal.yaml``) that is not a file names a
+    shipped table.
+    """
+    path = Path(path)
+    if path.exists() or len(path.parts) != 1:
+        return path
+    return packaged_configs().get(path.name.removesuffix(".yaml"), path)
+
+
 def load_params(path: str | Path | None, cls: type[Any] = Params) -> Any:
-    """Read a parameter YAML into a ``cls`` table; keys not given keep its defaults.
+    """Read a parameter YAML, or a shipped table by name, into a ``cls`` table.
+
+    Keys not given keep the table's defaults. ``path`` is a file, or the name of
+    a table shipped in the package (:func:`packaged_configs`, e.g. ``"literal"``).
 
     Raises
     ------
@@ -309,7 +334,11 @@ def load_params(path: str | Path | None, cls: type[Any] = Params) -> Any:
     """
     if path is None:
         return cls()
-    path = Path(path)
+    path = config_path(path)
+    if not path.exists() and not path.is_symlink():
+        names = ", ".join(packaged_configs())
+        raise ParamError(f"parameter file not found: {path} (shipped tables, usable by "
+                         f"name: {names})")
     raw = read_bounded(path, MAX_FILE_BYTES, "parameter file", ParamError)
     try:
         text = raw.decode("utf-8")

@@ -6,7 +6,7 @@ present, and prints a Markdown table:
 
     python benchmarks/model_choices.py [--real DIR] [--seeds 3] [--only NAME ...]
 
-Each row changes the default (configs/table1.yaml) in one place, or names a whole
+Each row changes the default (afvnn_cli/configs/table1.yaml) in one place, or names a whole
 reading. Success is the paper's Table 2 rule (afvnn_cli.evaluation.metrics);
 "found" counts positives whose true region holds an alarm, "alarmed" counts
 negatives with any alarm, "FA" counts alarm regions outside every true region.

@@ -35,7 +35,7 @@ def test_detect_writes_csv_with_alarms_on_an_approaching_ball(approach, tmp_path
     csv = tmp_path / "out.csv"
     res = CliRunner().invoke(cli, ["detect", str(approach), "--csv", str(csv)])
     assert res.exit_code == 0, res.output
-    df = pd.read_csv(csv)
+    df = afvnn_cli.read_csv(csv)
     assert list(df.columns) == COLUMNS
     assert len(df) == 60 and df.frame.tolist() == list(range(60))
     assert df.time_s.iloc[20] == pytest.approx(1.0)
@@ -95,7 +95,7 @@ def test_truncated_avi_keeps_the_frames_before_the_damage(approach, tmp_path):
     res = CliRunner().invoke(cli, ["detect", str(cut), "--csv", str(csv), "--quiet"])
     assert res.exit_code == 1
     assert "truncated or corrupt" in _one_line_error(res)
-    df = pd.read_csv(csv)
+    df = afvnn_cli.read_csv(csv)
     assert 10 < len(df) < 60 and list(df.columns) == COLUMNS
 
 
@@ -163,7 +163,7 @@ def test_retina_size_is_configurable(approach, tmp_path):
     res = CliRunner().invoke(cli, ["detect", str(approach), "--set", "width=64",
                                    "--set", "height=96", "--csv", str(csv), "-q"])
     assert res.exit_code == 0, res.output
-    df = pd.read_csv(csv)
+    df = afvnn_cli.read_csv(csv)
     assert len(df) == 60 and df.membrane_potential.abs().max() > 0
     bad = CliRunner().invoke(cli, ["detect", str(approach), "--set", "width=100"])
     assert bad.exit_code == 2 and "multiple of 32" in bad.output
@@ -186,5 +186,5 @@ def test_detect_never_imports_pandas(approach, tmp_path):
     proc = subprocess.run([sys.executable, "-c", _DETECT_WITHOUT_PANDAS, str(approach), str(out)],
                           capture_output=True, text=True, check=True)
     assert proc.stdout.strip() == "False"
-    table = pd.read_csv(out)
+    table = afvnn_cli.read_csv(out)
     assert len(table) == 60 and table["alarm"].any()

@@ -311,7 +311,8 @@ def test_bad_parameter_file(clip: Path, tmp_path: Path, text: str, message: str)
 def test_missing_parameter_file(clip: Path, tmp_path: Path) -> None:
     missing = tmp_path / "none.yaml"
     line = error_line(invoke("detect", str(clip), "--params", str(missing)), 2)
-    assert line == f"parameter file not found: {missing}"
+    assert line == (f"parameter file not found: {missing} (shipped tables, usable by name: "
+                    "forward-camera, lgmd, literal, table1)")
 
 
 @pytest.mark.parametrize(

@@ -12,6 +12,7 @@ import pytest
 from click.testing import CliRunner
 from conftest import looming_frames
 
+import afvnn_cli
 from afvnn_cli.cli.main import cli
 from afvnn_cli.errors import ParamError
 from afvnn_cli.models import make_model
@@ -27,7 +28,7 @@ from afvnn_cli.models.lgmd import (
     summation_layer,
 )
 from afvnn_cli.models.lgmd_params import INHIBITION_KERNEL, LgmdParams
-from afvnn_cli.params import Params, describe, from_mapping, load_params
+from afvnn_cli.params import CONFIG_DIR, Params, describe, from_mapping, load_params
 from afvnn_cli.pipeline import run, run_models
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -200,9 +201,9 @@ def test_kappa_in_open_interval_and_batch_equals_single(kind: str) -> None:
 
 
 def test_config_file_holds_the_defaults_and_every_key() -> None:
-    assert load_params(ROOT / "configs" / "lgmd.yaml", cls=LgmdParams) == LgmdParams()
+    assert load_params(CONFIG_DIR / "lgmd.yaml", cls=LgmdParams) == LgmdParams()
     keys = {row[0] for row in describe(LgmdParams)}
-    text = (ROOT / "configs" / "lgmd.yaml").read_text()
+    text = (CONFIG_DIR / "lgmd.yaml").read_text()
     assert all(f"\n{k}:" in text for k in keys)
 
 
@@ -262,8 +263,8 @@ def test_cli_two_models_write_one_csv_each(make_video, tmp_path: Path) -> None:
                                       str(out)])
     assert result.exit_code == 0, result.output
     assert not out.exists()
-    afvnn = pd.read_csv(tmp_path / "run.afvnn.csv")
-    lgmd = pd.read_csv(tmp_path / "run.lgmd.csv")
+    afvnn = afvnn_cli.read_csv(tmp_path / "run.afvnn.csv")
+    lgmd = afvnn_cli.read_csv(tmp_path / "run.lgmd.csv")
     assert list(lgmd.columns) == LGMD_COLUMNS and "direction_h" in afvnn.columns
     assert len(afvnn) == len(lgmd) == 10
     assert "model afvnn" in result.output and "model lgmd" in result.output

@@ -129,7 +129,7 @@ def test_forward_camera_config_warns_before_contact(video: str, start: int,
                                                      contact: int) -> None:
     # A hit as docs/evaluation.md scores it (from 10 frames before the labelled region),
     # at least 3 frames before contact.
-    params = load_params(REPO / "configs" / "forward-camera.yaml")
+    params = load_params(REPO / "afvnn_cli" / "configs" / "forward-camera.yaml")
     assert params.alarm_rule == "time-to-contact"
     df = detect(REPO / "sample_videos" / video, params)
     first = df.index[df["alarm"] == 1]
@@ -138,6 +138,6 @@ def test_forward_camera_config_warns_before_contact(video: str, start: int,
 
 @pytest.mark.parametrize("video", ["receding.mp4", "static_noise.mp4"])
 def test_forward_camera_config_is_quiet_on_receding_and_static(video: str) -> None:
-    df = detect(REPO / "sample_videos" / video, load_params(REPO / "configs" /
+    df = detect(REPO / "sample_videos" / video, load_params(REPO / "afvnn_cli" / "configs" /
                                                             "forward-camera.yaml"))
     assert len(df) > 50 and not df["alarm"].any()

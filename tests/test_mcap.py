@@ -142,7 +142,7 @@ def test_signals_equal_the_csv_of_the_same_run(cli_run: dict[str, Any]) -> None:
 
 
 def test_read_mcap_equals_the_csv_dataframe(cli_run: dict[str, Any]) -> None:
-    pd.testing.assert_frame_equal(read_mcap(cli_run["mcap"]), pd.read_csv(cli_run["csv"]),
+    pd.testing.assert_frame_equal(read_mcap(cli_run["mcap"]), afvnn_cli.read_csv(cli_run["csv"]),
                                   check_exact=True)
     wide = read_mcap(cli_run["mcap"], debug=True)
     assert list(wide.columns[10:]) == list(AFVNNModel.debug_columns)

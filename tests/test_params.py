@@ -2,16 +2,13 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 from click.testing import CliRunner
 
 from afvnn_cli.cli.main import cli
 from afvnn_cli.errors import ParamError
+from afvnn_cli.params import CONFIG_DIR as CONFIGS
 from afvnn_cli.params import Params, describe, from_mapping, load_params
-
-CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
 
 def test_table1_yaml_equals_the_defaults():

@@ -16,7 +16,7 @@ import pytest
 from conftest import bar_frames, ground_approach_frames, looming_frames
 
 from afvnn_cli.models.afvnn import AFVNNModel
-from afvnn_cli.params import Params, load_params
+from afvnn_cli.params import CONFIG_DIR, Params, load_params
 from afvnn_cli.synth import render
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -33,7 +33,7 @@ FLOAT32_TOLS = {"relative_change": 1e-2, "threshold": 1e-2}
 # Every option that changes the numerics, each in at least one configuration.
 CONFIGS = {
     "default": SMALL,
-    "literal.yaml": load_params(ROOT / "configs" / "literal.yaml").replace(
+    "literal.yaml": load_params(CONFIG_DIR / "literal.yaml").replace(
         width=64, height=64, precision="float64"),
     "literal-shunting-mean-existing": SMALL.replace(shunting="literal", border="mean-existing"),
     "zero-border-rectified-exp1m": SMALL.replace(border="zero", medulla_response="rectified",

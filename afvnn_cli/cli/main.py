@@ -54,7 +54,7 @@ class AfvnnGroup(click.Group):
 
 
 @click.group(cls=AfvnnGroup, context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(__version__, prog_name="afvnn")
+@click.version_option(__version__, "-V", "--version", prog_name="afvnn")
 @click.option("--debug", is_flag=True, help="Show a traceback on errors (for developers).")
 def cli(debug: bool) -> None:
     """Detect imminent collisions in video with the fly-inspired AFVNN network.

@@ -62,8 +62,8 @@ def model_options(f: Callable[..., Any]) -> Callable[..., Any]:
     for m in reversed(others):
         command = click.option(
             f"--{m}-params", _file_kwarg(m), type=click.Path(dir_okay=False),
-            help=f"{m.upper()} parameter YAML (see 'afvnn params show --model {m} --yaml'); "
-                 "default: its defaults.")(command)
+            help=f"{m.upper()} parameter YAML or a shipped table's name (see 'afvnn params "
+                 f"show --model {m} --yaml', 'afvnn params --list'); default: its defaults.")(command)
     names = "|".join(MODELS)
     command = click.option(
         "--model", "model_names", default=PRIMARY, show_default=True,
@@ -74,6 +74,7 @@ def model_options(f: Callable[..., Any]) -> Callable[..., Any]:
                            help=_set_help())(command)
     command = click.option(
         "--params", "params_file", type=click.Path(dir_okay=False),
-        help="Parameter YAML (keys as in configs/table1.yaml; keys left out keep their "
-             "defaults: the paper's Table 1 and the readings of docs/model.md).")(command)
+        help="Parameter YAML, or the name of a shipped table ('literal'; see 'afvnn params "
+             "--list'). Keys as in table1; keys left out keep their defaults: the paper's "
+             "Table 1 and the readings of docs/model.md.")(command)
     return command

@@ -2,21 +2,41 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import click
 import yaml
 from rich.table import Table
 
 from afvnn_cli.cli.common import console
 from afvnn_cli.models import MODELS, PRIMARY, model_class, resolve_tables
-from afvnn_cli.params import describe, format_value, load_params
+from afvnn_cli.params import describe, format_value, load_params, packaged_configs
 
 _model = click.option("--model", type=click.Choice(sorted(MODELS)), default=PRIMARY,
                       show_default=True, help="Whose table.")
 
 
-@click.group()
-def params() -> None:
+@click.group(invoke_without_command=True)
+@click.option("--list", "list_tables", is_flag=True,
+              help="List the parameter tables shipped with afvnn (usable as --params NAME).")
+@click.pass_context
+def params(ctx: click.Context, list_tables: bool) -> None:
     """Inspect and check parameter tables (the paper's Table 1 plus our open choices)."""
+    if list_tables:
+        for name, path in packaged_configs().items():
+            click.echo(f"{name}\t{_summary(path)}\t{path}")
+    elif ctx.invoked_subcommand is None:
+        click.echo(ctx.get_help())
+
+
+def _summary(path: Path) -> str:
+    """A shipped table's first sentence, from its leading comment: what it is."""
+    words = []
+    for line in path.read_text(encoding="utf-8").splitlines():
+        if not line.startswith("#"):
+            break
+        words.append(line.lstrip("# ").strip())
+    return " ".join(words).split(". ")[0].rstrip(".") + "."
 
 
 @params.command("show")

@@ -2,7 +2,7 @@
 
 The same machinery as :class:`~afvnn_cli.params.Params` (bounds, help, source,
 YAML loading) applies: ``load_params(path, cls=LgmdParams)``,
-``describe(LgmdParams)``. Values and where they come from: ``configs/lgmd.yaml``
+``describe(LgmdParams)``. Values and where they come from: ``afvnn_cli/configs/lgmd.yaml``
 and ``docs/lgmd.md``. Gray levels are used as 0-255 by default because ``T_de``,
 ``T_FFI`` and ``delta_c`` are stated on that scale.
 """
@@ -22,7 +22,7 @@ _PUBLIC = "public code"
 
 @dataclass(frozen=True)
 class LgmdParams(ParamTable):
-    """LGMD (Yue & Rind 2006) parameters; see ``configs/lgmd.yaml`` and ``docs/lgmd.md``."""
+    """LGMD (Yue & Rind 2006) parameters; see the shipped ``lgmd`` table and ``docs/lgmd.md``."""
 
     luminance_scale: str = _p(
         "8bit", "P layer: gray levels g as L = g ('8bit', the scale of T_de and T_FFI) or "

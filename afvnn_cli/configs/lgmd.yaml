@@ -1,6 +1,6 @@
 # LGMD baseline (Yue & Rind 2006, IEEE TNN 17(3)), the system AVNS that Zhang, Yue & Zhang
 # (2015) compare against in their Table 3. Use: afvnn detect VIDEO --model lgmd --lgmd-params
-# configs/lgmd.yaml. These are the defaults of afvnn_cli/models/lgmd_params.py (LgmdParams);
+# lgmd (a shipped table's name, or a path to your own copy). These are the defaults of afvnn_cli/models/lgmd_params.py (LgmdParams);
 # every key is optional. Readings and measurements: docs/lgmd.md.
 #
 # Scale: gray levels are used as 0-255 ("8bit"). T_de, T_FFI and delta_c are stated on that
