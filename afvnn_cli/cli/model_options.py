@@ -62,8 +62,9 @@ def model_options(f: Callable[..., Any]) -> Callable[..., Any]:
     for m in reversed(others):
         command = click.option(
             f"--{m}-params", _file_kwarg(m), type=click.Path(dir_okay=False),
-            help=f"{m.upper()} parameter YAML or a shipped table's name (see 'afvnn params "
-                 f"show --model {m} --yaml', 'afvnn params --list'); default: its defaults.")(command)
+            help=f"{m.upper()} parameter YAML or a shipped table's name (see 'afvnn "
+                 f"params show --model {m} --yaml', 'afvnn params --list'); default: its "
+                 "defaults.")(command)
     names = "|".join(MODELS)
     command = click.option(
         "--model", "model_names", default=PRIMARY, show_default=True,

@@ -1,6 +1,6 @@
 # afvnn: forward-facing cameras (dash cams, drones, hand-held), where an approaching object
 # expands in place instead of moving down the image. Load with --params; every key left out
-# keeps the paper's value (configs/table1.yaml), so the network itself is the paper's.
+# keeps the paper's value (table1), so the network itself is the paper's.
 #
 # The alarm is the time-to-contact cue (docs/model.md): the relative growth rate g of the
 # summed medulla output gives a time to contact n / g; alarm while it is <= 0.8 s, the view
