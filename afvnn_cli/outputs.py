@@ -12,14 +12,17 @@ Naming rule: with one model a file is the path itself; with several the CSV and
 the MCAP are per model (``run.csv`` -> ``run.afvnn.csv``, ``run.lgmd.csv``) and
 the plot is one PNG with a panel per model.
 
-:func:`output_dir` is the one rule of ``--out`` (and of ``synth``'s OUTDIR).
+:func:`output_dir` is the one rule of ``--out`` (and of ``synth``'s OUTDIR), and
+:func:`check_clashes` the one check that no output replaces an input or another output.
 """
 
 from __future__ import annotations
 
 import contextlib
+import os
 import re
-from collections.abc import Iterator, Mapping, Sequence
+import stat
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -133,6 +136,58 @@ def named_paths(stem: str, out: Path | None, given: Mapping[str, str | None]) ->
     return chosen
 
 
+#: Option label (``--csv``, ``SOURCE``) -> the files it names.
+Named = Mapping[str, Iterable[str | os.PathLike[str]]]
+
+
+def _identity(path: str | os.PathLike[str]) -> tuple[Any, ...] | None:
+    """What makes two paths one file: device and inode when it exists, else the real path.
+
+    None for a character device (``/dev/null``): writing it destroys nothing, so
+    two outputs may share it.
+    """
+    real = os.path.realpath(path)  # symlinks and ".." resolved
+    try:
+        st = os.stat(real)
+    except OSError:
+        return ("path", real)
+    if stat.S_ISCHR(st.st_mode):
+        return None
+    return ("inode", st.st_dev, st.st_ino)  # a hard link is the same file too
+
+
+def check_clashes(outputs: Named, inputs: Named) -> None:
+    """Refuse, before anything runs, an output that is an input or another output.
+
+    Both map an option's label (``--csv``, ``--out``, ``SOURCE``, ``--labels``) to
+    the files it names; paths are compared once resolved (symlinks, ``..``, hard
+    links). A file a command reads and rewrites by design (``batch --resume`` and
+    its ``--json``) is left out of ``inputs`` by the caller.
+
+    Raises
+    ------
+    OutputError
+        Exit 2, naming both options and the path.
+    """
+    seen: dict[tuple[Any, ...], tuple[str, bool]] = {}
+    for label, paths in inputs.items():
+        for p in paths:
+            key = _identity(p)
+            if key is not None:
+                seen.setdefault(key, (label, True))
+    for label, paths in outputs.items():
+        for p in paths:
+            key = _identity(p)
+            if key is None:
+                continue
+            if key in seen:
+                other, is_input = seen[key]
+                if is_input:
+                    raise OutputError(f"{label} would overwrite the input {other}: {p}")
+                raise OutputError(f"{other} and {label} name the same output file: {p}")
+            seen[key] = (label, False)
+
+
 @dataclass(frozen=True)
 class Outputs:
     """A run's outputs: a path per kind (as for one model), for the models of one decode.
@@ -163,6 +218,20 @@ class Outputs:
         return {m: {kind: str(p if kind in SHARED else per_model_path(p, m, n))
                     for kind, p in self.paths.items()}
                 for m in self.models}
+
+    def by_option(self, given: Iterable[str] = ()) -> dict[str, list[Path]]:
+        """Every file of :meth:`written` under the option naming it, for :func:`check_clashes`.
+
+        Kinds in ``given`` were named by their own option (``--csv``); the others
+        come from ``--out``.
+        """
+        files = self.files()
+        named: dict[str, list[Path]] = {}
+        for kind in self.paths:
+            label = f"--{kind}" if kind in given else "--out"
+            paths = {Path(files[m][kind]) for m in self.models}
+            named.setdefault(label, []).extend(sorted(paths))
+        return named
 
     def written(self) -> list[Path]:
         """Every file, once: the shared ones first, then each model's."""

@@ -6,7 +6,7 @@ import os
 import shlex
 import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import closing, contextmanager
 from datetime import datetime, timezone
 from pathlib import Path
@@ -29,7 +29,7 @@ from afvnn_cli.batch import (
     video_row,
 )
 from afvnn_cli.cli.common import console, err_console, progress_enabled
-from afvnn_cli.cli.model_options import model_options
+from afvnn_cli.cli.model_options import model_options, parameter_files
 from afvnn_cli.errors import (
     EXIT_INTERRUPTED,
     EXIT_PROCESSING,
@@ -53,7 +53,7 @@ from afvnn_cli.evaluation.reports import (
 from afvnn_cli.executors import EXECUTORS, import_distributed, run_tasks
 from afvnn_cli.labels import read_labels
 from afvnn_cli.models import build_models
-from afvnn_cli.outputs import output_dir, output_stems
+from afvnn_cli.outputs import check_clashes, output_dir, output_stems
 from afvnn_cli.resume import reusable, run_settings
 from afvnn_cli.version import __version__
 
@@ -271,6 +271,7 @@ def batch(ctx: click.Context, folder: str, labels_path: str, out_dir: str | None
         stems = output_stems([e.name for e in runnable], out) if out and outputs else {}
         tasks = {e.name: VideoTask(e.name, str(e.path), tables, stems.get(e.name), outputs,
                                    tuple(model_names), e.truth, cache) for e in runnable}
+        _check_clashes(ctx, runnable, tasks.values())
         settings = run_settings(model_names, tables)
         results: dict[str, list[VideoResult]] = {}
         if resume and json_path and Path(json_path).exists():
@@ -317,6 +318,20 @@ def batch(ctx: click.Context, folder: str, labels_path: str, out_dir: str | None
         if not quiet:
             print_results(doc)
         _exit(doc, baseline, interrupted)
+
+
+def _check_clashes(ctx: click.Context, runnable: list[Entry],
+                   tasks: Iterable[VideoTask]) -> None:
+    """No report or per-video output may replace an input or another output."""
+    p = ctx.params
+    per_video = [f for t in tasks for files in t.plan().by_option().values() for f in files]
+    outputs = {"--json": [p["json_path"]], "--markdown": [p["markdown_path"]],
+               "--junit": [p["junit_path"]], "--out": per_video}
+    inputs = {"FOLDER": [e.path for e in runnable if e.path is not None],
+              "--labels": [p["labels_path"]], "--baseline": [p["baseline_path"]],
+              **parameter_files(ctx)}  # not --json: --resume reads and rewrites it by design
+    check_clashes({k: [f for f in v if f] for k, v in outputs.items()},
+                  {k: [f for f in v if f] for k, v in inputs.items()})
 
 
 def warn_clipped(labels_path: str, truth: list[tuple[int, int]] | None,

@@ -3,18 +3,19 @@
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 from typing import Any
 
 import click
 from rich.table import Table
 
 from afvnn_cli.cli.common import console, frame_progress, progress_enabled
-from afvnn_cli.cli.model_options import model_options
+from afvnn_cli.cli.model_options import model_options, parameter_files
 from afvnn_cli.errors import EXIT_INTERRUPTED, VideoTruncatedError
 from afvnn_cli.evaluation.metrics import clip_warnings, score_video
 from afvnn_cli.labels import read_labels
 from afvnn_cli.models import build_models
-from afvnn_cli.outputs import Outputs, file_stem, named_paths, output_dir
+from afvnn_cli.outputs import Outputs, check_clashes, file_stem, named_paths, output_dir
 from afvnn_cli.pipeline import RunResult, run_models
 from afvnn_cli.video import describe_source
 from afvnn_cli.writers.plot import Region, TitleNote
@@ -122,6 +123,11 @@ def detect(source: str, model_names: list[str], tables: dict[str, Any], csv_path
                             {"csv": csv_path, "mcap": mcap_path, "plot": plot_path})
         outputs = Outputs(paths, tuple(model_names), truth,
                           score_note(truth) if truth is not None else None, mcap_frames)
+        given = {k for k, p in (("csv", csv_path), ("mcap", mcap_path), ("plot", plot_path)) if p}
+        inputs = {"SOURCE": [source] if Path(source).exists() else [],
+                  "--labels": [labels_file] if labels_file else [],
+                  **parameter_files(click.get_current_context())}
+        check_clashes(outputs.by_option(given), inputs)
         written = outputs.written()
         # Every writer checks its path now, before a single frame is decoded.
         sinks = outputs.sinks()

@@ -38,6 +38,13 @@ def _file_kwarg(model: str) -> str:
     return f"{model}_params_file"
 
 
+def parameter_files(ctx: click.Context) -> dict[str, list[str]]:
+    """The parameter files given (``--params``, ``--NAME-params``), by option: inputs."""
+    files = {"--params": ctx.params.get("params_file")}
+    files.update({f"--{m}-params": ctx.params.get(_file_kwarg(m)) for m in MODELS if m != PRIMARY})
+    return {option: [path] for option, path in files.items() if path}
+
+
 def model_options(f: Callable[..., Any]) -> Callable[..., Any]:
     """``--params``, ``--set``, ``--model`` and ``--NAME-params``, resolved to ``tables``.
 

@@ -7,6 +7,7 @@ import click
 from afvnn_cli.atomic import check_writable
 from afvnn_cli.cli.batch_cmd import print_results
 from afvnn_cli.evaluation.reports import read_json, write_reports
+from afvnn_cli.outputs import check_clashes
 
 
 @click.command()
@@ -18,6 +19,8 @@ from afvnn_cli.evaluation.reports import read_json, write_reports
 @click.option("-q", "--quiet", is_flag=True, help="Do not print the results table.")
 def report(results: str, markdown_path: str | None, junit_path: str | None, quiet: bool) -> None:
     """Render RESULTS.json (from 'afvnn batch --json') as Markdown and JUnit XML."""
+    check_clashes({"--markdown": [markdown_path] if markdown_path else [],
+                   "--junit": [junit_path] if junit_path else []}, {"RESULTS": [results]})
     doc = read_json(results)
     for path in (markdown_path, junit_path):
         if path:
