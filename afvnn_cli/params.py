@@ -263,21 +263,30 @@ def _check_type(key: str, f: dataclasses.Field[Any], value: Any) -> Any:
     return [[float(v) for v in r] for r in value]
 
 
+def check_value(f: dataclasses.Field[Any], value: Any) -> Any:
+    """``value`` checked against field ``f``'s type, choices and bounds (not cross-field rules).
+
+    Returns the value as the field's type (an integral float as int, an int as float).
+    """
+    key, meta = yaml_key(f), f.metadata
+    checked = _check_type(key, f, value)
+    if meta["choices"] is not None and value not in meta["choices"]:
+        allowed = ", ".join(repr(c) for c in meta["choices"])
+        raise ParamError(f"parameter '{key}': {show(value)} is not one of {allowed}")
+    lo, hi = meta["lo"], meta["hi"]
+    if lo is not None and (value < lo or (meta["lo_open"] and value == lo)):
+        op = ">" if meta["lo_open"] else ">="
+        raise ParamError(f"parameter '{key}': must be {op} {lo}, got {show(value)}")
+    if hi is not None and (value > hi or (meta["hi_open"] and value == hi)):
+        op = "<" if meta["hi_open"] else "<="
+        raise ParamError(f"parameter '{key}': must be {op} {hi}, got {show(value)}")
+    return checked
+
+
 def validate(p: ParamTable) -> None:
     """Check every bound and cross-field rule; raise :class:`ParamError` naming the key."""
     for f in fields(p):  # type: ignore[arg-type]
-        key, meta, value = yaml_key(f), f.metadata, getattr(p, f.name)
-        _check_type(key, f, value)
-        if meta["choices"] is not None and value not in meta["choices"]:
-            allowed = ", ".join(repr(c) for c in meta["choices"])
-            raise ParamError(f"parameter '{key}': {show(value)} is not one of {allowed}")
-        lo, hi = meta["lo"], meta["hi"]
-        if lo is not None and (value < lo or (meta["lo_open"] and value == lo)):
-            op = ">" if meta["lo_open"] else ">="
-            raise ParamError(f"parameter '{key}': must be {op} {lo}, got {show(value)}")
-        if hi is not None and (value > hi or (meta["hi_open"] and value == hi)):
-            op = "<" if meta["hi_open"] else "<="
-            raise ParamError(f"parameter '{key}': must be {op} {hi}, got {show(value)}")
+        check_value(f, getattr(p, f.name))
     p.check()
 
 

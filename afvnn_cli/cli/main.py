@@ -72,12 +72,14 @@ def _register() -> None:
     from afvnn_cli.cli.params_cmd import params
     from afvnn_cli.cli.report_cmd import report
     from afvnn_cli.cli.synth_cmd import synth
+    from afvnn_cli.cli.tune_cmd import tune
 
     cli.add_command(batch)
     cli.add_command(detect)
     cli.add_command(params)
     cli.add_command(report)
     cli.add_command(synth)
+    cli.add_command(tune)
 
 
 _register()

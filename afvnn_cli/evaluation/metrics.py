@@ -31,6 +31,8 @@ MIN_COVERAGE = 0.20
 MIN_INSIDE = 0.5
 
 FOUND, PARTIAL, MISSED = "found", "partial", "missed"
+# 3 frames at 30 fps are 0.1 s; the division must not make them fall short of it.
+_SECONDS_SLACK = 1e-9
 _SCORE = {FOUND: 1.0, PARTIAL: 0.5, MISSED: 0.0}
 
 
@@ -55,6 +57,21 @@ class RegionScore:
     def score(self) -> float:
         """1.0 found, 0.5 partly found, 0.0 missed."""
         return _SCORE[self.outcome]
+
+    def warned(self, min_frames: int = 0, min_seconds: float | None = None) -> bool:
+        """Whether an alarm came before the contact with at least the warning asked for.
+
+        A *hit*: the region has a latency (an alarm in it, or up to ``tolerance``
+        frames before it, no later than the contact) of at least ``min_frames``
+        frames, or, with ``min_seconds``, of at least that many seconds (frames
+        count as seconds for a video without fps, as its ``time_s`` does).
+        """
+        if self.latency_frames is None:
+            return False
+        if min_seconds is None:
+            return self.latency_frames >= min_frames
+        seconds = self.latency_s if self.latency_s is not None else float(self.latency_frames)
+        return seconds >= min_seconds - _SECONDS_SLACK
 
 
 class _FrameRates:
