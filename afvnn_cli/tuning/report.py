@@ -151,7 +151,8 @@ def render_markdown(result: TuneResult, command: str) -> str:
     held = result.held_out()
     fold_of = {i: f.label for f in result.folds for i in f.held_out}
     out = ["# afvnn tune", "", "```", command, "```", ""]
-    out += [f"- {line}" for line in summary_lines(result)]
+    out += [f"  - {line.strip()}" if line.startswith("  ") else f"- {line}"
+            for line in summary_lines(result)]
     spt = result.seconds_per_trial
     out += [f"- time: {result.seconds:.0f} s in all, "
             + (f"{spt:.2f} s per trial" if spt is not None else "no trial run"), ""]
