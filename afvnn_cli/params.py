@@ -348,19 +348,7 @@ def load_params(path: str | Path | None, cls: type[Any] = Params) -> Any:
         names = ", ".join(packaged_configs())
         raise ParamError(f"parameter file not found: {path} (shipped tables, usable by "
                          f"name: {names})")
-    raw = read_bounded(path, MAX_FILE_BYTES, "parameter file", ParamError)
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError:
-        raise ParamError(f"cannot read parameter file {path}: not UTF-8 text") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark is not None else ""
-        raise ParamError(f"{path}: not valid YAML{where}") from None
-    except RecursionError:  # PyYAML composes nested lists recursively
-        raise ParamError(f"{path}: nested too deeply; not a parameter table") from None
+    data = read_yaml(path, "parameter file")
     if data is None:
         raise ParamError(f"{path}: the file is empty; give at least one parameter")
     if not isinstance(data, dict):
@@ -372,6 +360,30 @@ def load_params(path: str | Path | None, cls: type[Any] = Params) -> Any:
         return from_mapping(data, cls=cls)
     except ParamError as exc:
         raise ParamError(f"{path}: {exc}") from None
+
+
+def read_yaml(path: Path, what: str) -> Any:
+    """The YAML document in ``path`` (None when empty); ``what`` names the file in errors.
+
+    Raises
+    ------
+    ParamError
+        Missing, unreadable, too large, not UTF-8, not YAML (the message gives the
+        line) or nested too deeply.
+    """
+    raw = read_bounded(path, MAX_FILE_BYTES, what, ParamError)
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise ParamError(f"cannot read {what} {path}: not UTF-8 text") from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        raise ParamError(f"{path}: not valid YAML{where}") from None
+    except RecursionError:  # PyYAML composes nested lists recursively
+        raise ParamError(f"{path}: nested too deeply; not a parameter table") from None
 
 
 def parse_assignment(text: str) -> tuple[str, Any]:

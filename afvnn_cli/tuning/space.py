@@ -29,10 +29,8 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from afvnn_cli.errors import ParamError
-from afvnn_cli.params import ParamTable, check_value, from_mapping, yaml_key
+from afvnn_cli.params import ParamTable, check_value, from_mapping, read_yaml, yaml_key
 
 #: Fields never searched by default: the frame size is the decode's, precision and
 #: guards do not change what the model means. A ``--space`` entry can still search
@@ -286,18 +284,7 @@ def load_space_spec(path: str | Path | None) -> dict[str, Any]:
     if path is None:
         return {}
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ParamError(f"search space file not found: {path}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ParamError(f"cannot read search space file {path}: {exc}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark is not None else ""
-        raise ParamError(f"{path}: not valid YAML{where}") from None
+    data = read_yaml(path, "search space file")
     if data is None:
         return {}
     if not isinstance(data, dict):
