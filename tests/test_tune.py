@@ -153,7 +153,7 @@ def test_trial_regions_are_those_of_afvnn_batch(clips_dir: Path) -> None:
     assert here == pooled
     assert any(here), "the setting must alarm somewhere for the comparison to mean anything"
     for clip, regions in zip(clips, here, strict=True):
-        batch = evaluate_video(VideoTask(clip.name, clip.path, params))[0]
+        batch = evaluate_video(VideoTask(clip.name, clip.path, {"afvnn": params}))[0]
         assert (batch.error, batch.regions, batch.frames) == (None, regions, len(clip.frames))
 
 
@@ -206,9 +206,11 @@ def test_cross_validation_never_scores_a_clip_with_a_setting_tuned_on_it(
 
 def test_tuning_is_deterministic_for_a_seed(clips_dir: Path, tmp_path: Path) -> None:
     a, b = tmp_path / "a.yaml", tmp_path / "b.yaml"
-    for out in (a, b):
-        res = tune(clips_dir, out)
+    cache = tmp_path / "frames"
+    for out, extra in ((a, ()), (b, ("--cache", str(cache)))):
+        res = tune(clips_dir, out, *extra)
         assert res.exit_code == 0, res.output
+    assert len(list(cache.glob("*.npz"))) == len(SCENES)  # b's frames came through the cache
     ja, jb = (json.loads(p.with_suffix(".json").read_text()) for p in (a, b))
     assert [s["history"] for s in ja["studies"]] == [s["history"] for s in jb["studies"]]
     assert [s["best"] for s in ja["studies"]] == [s["best"] for s in jb["studies"]]
@@ -237,8 +239,18 @@ def test_output_validates_and_records_its_provenance(clips_dir: Path, tmp_path: 
     assert "## Folds" in report and "| looming.avi | collision |" in report
 
 
-def invoke_params_validate(path: Path) -> Result:
-    return CliRunner().invoke(cli, ["params", "validate", str(path)], prog_name="afvnn")
+def invoke_params_validate(path: Path, *extra: str) -> Result:
+    return CliRunner().invoke(cli, ["params", "validate", *extra, str(path)], prog_name="afvnn")
+
+
+def test_lgmd_is_tuned_in_its_own_table(clips_dir: Path, tmp_path: Path) -> None:
+    out = tmp_path / "lgmd.yaml"
+    res = tune(clips_dir, out, "--model", "lgmd", "--trials", "2", "--keep-tuned")
+    assert res.exit_code == 0, res.output
+    doc = json.loads(out.with_suffix(".json").read_text())
+    assert load_params(out, cls=LgmdParams).to_dict() == doc["shipped"]
+    assert {d["key"] for d in doc["space"]["dims"]} >= {"T_s", "n_sp", "W_I"}
+    assert invoke_params_validate(out, "--model", "lgmd").exit_code == 0
 
 
 def test_resume_continues_the_studies(clips_dir: Path, tmp_path: Path) -> None:

@@ -23,7 +23,7 @@ from afvnn_cli.atomic import check_writable
 from afvnn_cli.cli.common import console, err_console, progress_enabled
 from afvnn_cli.errors import EXIT_INTERRUPTED, OutputError
 from afvnn_cli.evaluation.objectives import OBJECTIVES, Objective, parse_warning
-from afvnn_cli.models import PARAM_TABLES
+from afvnn_cli.models import MODELS, make_model, model_class
 from afvnn_cli.params import load_params
 from afvnn_cli.tuning.clips import load_clips, pair_sources, plan_clips
 from afvnn_cli.tuning.evaluator import Evaluator
@@ -70,9 +70,18 @@ def _check_outputs(outputs: dict[str, str | None], inputs: list[str]) -> None:
             continue
         if os.path.realpath(path) in given:
             raise OutputError(f"{option} {path} is an input of this command; choose another path")
-        if os.path.islink(path) or (os.path.exists(path) and not os.path.isfile(path)):
-            raise OutputError(f"{option} {path} is not a regular file; choose another path")
         check_writable(path)
+
+
+def cache_folder(folder: str) -> Path:
+    """``folder`` created if missing, and checked writable before any work."""
+    path = Path(folder)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"cannot create cache folder {path}: {exc.strerror or exc}") from None
+    check_writable(path / "probe")
+    return path
 
 
 @contextmanager
@@ -98,7 +107,7 @@ def tune_progress(enabled: bool) -> Iterator[Callable[[str, int, int, float | No
 @click.option("--labels", "labels", multiple=True, type=click.Path(),
               help="Labels CSV of a FOLDER (repeat once per FOLDER, in order; default: "
                    "FOLDER/labels.csv).")
-@click.option("--model", type=click.Choice(sorted(PARAM_TABLES)), default="afvnn",
+@click.option("--model", type=click.Choice(list(MODELS)), default="afvnn",
               show_default=True, help="The model whose table is fitted.")
 @click.option("--params", "params_file", type=click.Path(dir_okay=False),
               help="Start setting (a YAML of the model's table; default: its defaults). It is "
@@ -141,6 +150,9 @@ def tune_progress(enabled: bool) -> Iterator[Callable[[str, int, int, float | No
               help="Continue the studies in the storage up to --trials each.")
 @click.option("--keep-tuned", is_flag=True,
               help="Write the tuned setting even when the start scores higher held out.")
+@click.option("--cache", "cache_dir", type=click.Path(file_okay=False),
+              help="Frame-cache folder (created if missing), as afvnn batch --cache: a re-run "
+                   "reads the decoded frames instead of decoding the clips again.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar and no summary.")
 @click.pass_context
 def tune(ctx: click.Context, folders: tuple[str, ...], labels: tuple[str, ...], model: str,
@@ -148,7 +160,7 @@ def tune(ctx: click.Context, folders: tuple[str, ...], labels: tuple[str, ...], 
          objective: str, weight: float, min_warning: str, tolerance: int, sampler: str,
          seed: int, jobs: int | None, out: str, report_path: str | None,
          json_path: str | None, storage: str | None, study_name: str | None, resume: bool,
-         keep_tuned: bool, quiet: bool) -> None:
+         keep_tuned: bool, cache_dir: str | None, quiet: bool) -> None:
     """Fit the parameters of --model to the labelled clips of FOLDER(s) with Optuna.
 
     Several FOLDERs are tuned together (real clips beside the stimulus suite).
@@ -161,7 +173,7 @@ def tune(ctx: click.Context, folders: tuple[str, ...], labels: tuple[str, ...], 
     (exit 130); --resume continues. Exit 2 for bad input.
     """
     import_optuna()
-    cls = PARAM_TABLES[model]
+    cls = model_class(model).table
     start = load_params(params_file, cls=cls)
     space = build_space(model, cls, start, load_space_spec(space_file))
     config = TuneConfig(model, start, space,
@@ -179,7 +191,8 @@ def tune(ctx: click.Context, folders: tuple[str, ...], labels: tuple[str, ...], 
     jobs = jobs or os.cpu_count() or 1
     if not quiet:
         click.echo(f"afvnn: decoding {len(planned)} clips", err=True)
-    clips = load_clips(planned, (start.width, start.height), jobs, _warn)
+    cache = str(cache_folder(cache_dir)) if cache_dir else None
+    clips = load_clips(planned, make_model(model, start).frame_size, jobs, _warn, cache)
     command = command_line(ctx)
     with Evaluator(clips, model, tolerance, jobs) as evaluator:
         tuner = Tuner(config, clips, evaluator, url, study_name or Path(out).stem, resume)

@@ -15,7 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from afvnn_cli.batch import VIDEO_EXTENSIONS, find_videos, match_labels
-from afvnn_cli.errors import AfvnnError, LabelsError, VideoError
+from afvnn_cli.errors import AfvnnError, LabelsError, OutputError, VideoError
+from afvnn_cli.frame_cache import load_frames
 from afvnn_cli.labels import read_labels
 from afvnn_cli.video import VideoSource
 
@@ -114,14 +115,21 @@ def _prefixes(folders: Sequence[str]) -> list[str]:
     return [f"{i + 1}:{n}/" for i, n in enumerate(names)]
 
 
-def decode(path: Path, size: tuple[int, int]) -> tuple[np.ndarray, float | None]:
+def decode(path: Path, size: tuple[int, int],
+           cache_dir: str | None = None) -> tuple[np.ndarray, float | None]:
     """Every frame of ``path`` as model input, ``(N, H, W)`` uint8 read-only, and the fps.
+
+    With ``cache_dir`` the frames come from the frame cache
+    (:func:`afvnn_cli.frame_cache.load_frames`), decoded and stored there on a miss.
 
     Raises
     ------
     AfvnnError
         The video cannot be opened, holds no frame, or stops early (truncated).
     """
+    if cache_dir is not None:
+        clip = load_frames(path, size=size, cache_dir=cache_dir, decode_threads=1)
+        return clip.frames, clip.fps
     video = VideoSource(path, size, decode_threads=1)
     frames = np.stack([f.gray for f in video])
     frames.flags.writeable = False
@@ -129,8 +137,10 @@ def decode(path: Path, size: tuple[int, int]) -> tuple[np.ndarray, float | None]
 
 
 def load_clips(planned: Sequence[Planned], size: tuple[int, int], jobs: int,
-               warn: Callable[[str], None]) -> list[Clip]:
+               warn: Callable[[str], None], cache_dir: str | None = None) -> list[Clip]:
     """Decode every planned clip on ``jobs`` threads; a clip that fails is left out, warned.
+
+    ``cache_dir``: read and fill the frame cache there (:func:`decode`).
 
     Raises
     ------
@@ -139,7 +149,9 @@ def load_clips(planned: Sequence[Planned], size: tuple[int, int], jobs: int,
     """
     def one(p: Planned) -> Clip | None:
         try:
-            frames, fps = decode(p.path, size)
+            frames, fps = decode(p.path, size, cache_dir)
+        except OutputError:
+            raise
         except AfvnnError as exc:
             warn(f"{p.name}: {exc}; left out")
             return None
