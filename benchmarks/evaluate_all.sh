@@ -39,5 +39,5 @@ fi
 
 # A fresh suite each time: 'afvnn synth' merges into an existing labels.csv.
 rm -rf "$out/suite-videos"
-afvnn synth "$out/suite-videos" --quiet
+afvnn synth "$out/suite-videos" --suite classic --quiet
 evaluate_both suite "$out/suite-videos" "$out/suite-videos/labels.csv"
