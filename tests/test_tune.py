@@ -143,18 +143,25 @@ def test_objectives_on_hand_made_scores() -> None:
 
 
 def test_trial_regions_are_those_of_afvnn_batch(clips_dir: Path) -> None:
-    """The tuner's in-memory runs find the regions afvnn batch finds, and --jobs 2 agrees."""
-    params = Params(alarm_rule="spikes", tau=0.05, N_p=2)
+    """The tuner's in-memory runs find the regions afvnn batch finds, and --jobs 2 agrees.
+
+    The second setting counts its windows in seconds at the clips' 25 fps, so the
+    model must be told the frame rate as the pipeline tells it.
+    """
     sources = pair_sources([str(clips_dir)], [])
     clips = load_clips(plan_clips(sources, print), (128, 128), 1, print)
     every = list(range(len(clips)))
-    with Evaluator(clips, "afvnn", 10, jobs=1) as one, Evaluator(clips, "afvnn", 10, 2) as two:
-        here, pooled = one.regions(params, every), two.regions(params, every)
-    assert here == pooled
-    assert any(here), "the setting must alarm somewhere for the comparison to mean anything"
-    for clip, regions in zip(clips, here, strict=True):
-        batch = evaluate_video(VideoTask(clip.name, clip.path, {"afvnn": params}))[0]
-        assert (batch.error, batch.regions, batch.frames) == (None, regions, len(clip.frames))
+    for params in (Params(alarm_rule="spikes", tau=0.05, N_p=2),
+                   Params(alarm_rule="spikes", tau=0.05, S_p=4, N_p=3, windows="seconds",
+                          reference_fps=10.0)):
+        with Evaluator(clips, "afvnn", 10, 1) as one, Evaluator(clips, "afvnn", 10, 2) as two:
+            here, pooled = one.regions(params, every), two.regions(params, every)
+        assert here == pooled
+        assert any(here), "the setting must alarm somewhere for the comparison to mean anything"
+        for clip, regions in zip(clips, here, strict=True):
+            batch = evaluate_video(VideoTask(clip.name, clip.path, {"afvnn": params}))[0]
+            assert (batch.error, batch.regions, batch.frames) == (None, regions,
+                                                                  len(clip.frames))
 
 
 # --- the procedure ----------------------------------------------------------------------------
@@ -302,6 +309,7 @@ def test_ctrl_c_writes_the_best_setting_so_far(clips_dir: Path, tmp_path: Path,
     (["CLIPS", "--min-warning", "soon"], "--min-warning"),
     (["CLIPS", "--folds", "7"], "--folds 7"),
     (["CLIPS", "--params", "SPACE"], "unknown parameter 'bogus'"),
+    (["CLIPS", "--json", "LABELS"], "--json would overwrite the input --labels"),
 ])
 def test_bad_input_is_one_line_and_exit_2(clips_dir: Path, tmp_path: Path, args: list[str],
                                           needle: str) -> None:
@@ -309,7 +317,8 @@ def test_bad_input_is_one_line_and_exit_2(clips_dir: Path, tmp_path: Path, args:
     (tmp_path / "bad.yaml").write_text("tau: [0.1\n")
     (tmp_path / "empty").mkdir()
     subst = {"CLIPS": str(clips_dir), "SPACE": str(tmp_path / "space.yaml"),
-             "NOTYAML": str(tmp_path / "bad.yaml"), "EMPTY": str(tmp_path / "empty")}
+             "NOTYAML": str(tmp_path / "bad.yaml"), "EMPTY": str(tmp_path / "empty"),
+             "LABELS": str(clips_dir / "labels.csv")}
     res = invoke(*(subst.get(a, a) for a in args), "--out", str(tmp_path / "o.yaml"), "-q")
     assert res.exit_code == 2, res.output
     lines = res.stderr.strip().splitlines()

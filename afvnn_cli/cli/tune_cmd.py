@@ -24,6 +24,7 @@ from afvnn_cli.cli.common import console, err_console, progress_enabled
 from afvnn_cli.errors import EXIT_INTERRUPTED, OutputError
 from afvnn_cli.evaluation.objectives import OBJECTIVES, Objective, parse_warning
 from afvnn_cli.models import MODELS, make_model, model_class
+from afvnn_cli.outputs import check_clashes
 from afvnn_cli.params import load_params
 from afvnn_cli.tuning.clips import load_clips, pair_sources, plan_clips
 from afvnn_cli.tuning.evaluator import Evaluator
@@ -62,15 +63,12 @@ def default_storage(out: str) -> str:
     return f"sqlite:///{path}"
 
 
-def _check_outputs(outputs: dict[str, str | None], inputs: list[str]) -> None:
-    """Every output writable and none of them an input (an output never replaces an input)."""
-    given = {os.path.realpath(p) for p in inputs}
+def _check_outputs(outputs: dict[str, str | None], inputs: dict[str, list[str]]) -> None:
+    """Every output writable, none of them an input or another output."""
+    check_clashes({k: [v] for k, v in outputs.items() if v}, inputs)
     for option, path in outputs.items():
-        if not path:
-            continue
-        if os.path.realpath(path) in given:
-            raise OutputError(f"{option} {path} is an input of this command; choose another path")
-        check_writable(path)
+        if path and option != "--storage":
+            check_writable(path)
 
 
 def cache_folder(folder: str) -> Path:
@@ -181,11 +179,14 @@ def tune(ctx: click.Context, folders: tuple[str, ...], labels: tuple[str, ...], 
                         trials, folds, sampler, seed, tolerance, keep_tuned)
     sources = pair_sources(folders, labels)
     url = storage or default_storage(out)
-    inputs = [p for p in (params_file, space_file) if p] + [s.labels for s in sources]
-    if url.startswith("sqlite:///"):
-        inputs.append(url.removeprefix("sqlite:///"))
-    _check_outputs({"--out": out, "--report": report_path, "--json": json_path}, inputs)
     planned = plan_clips(sources, _warn)
+    db = [url.removeprefix("sqlite:///")] if url.startswith("sqlite:///") else []
+    _check_outputs({"--out": out, "--report": report_path, "--json": json_path,
+                    "--storage": db[0] if db else None},
+                   {"--params": [params_file] if params_file else [],
+                    "--space": [space_file] if space_file else [],
+                    "--labels": [s.labels for s in sources],
+                    "FOLDER": [str(p.path) for p in planned]})
     if folds > len(planned):
         raise click.UsageError(f"--folds {folds} is more than the {len(planned)} clips")
     jobs = jobs or os.cpu_count() or 1

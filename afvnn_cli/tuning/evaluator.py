@@ -26,9 +26,17 @@ from afvnn_cli.tuning.clips import Clip, Region
 _clips: Sequence[Clip] = ()
 
 
-def alarm_regions(model: str, params: Any, frames: np.ndarray) -> list[Region]:
-    """Collision regions of ``model`` with table ``params`` over ``frames`` ``(N, H, W)``."""
+def alarm_regions(model: str, params: Any, frames: np.ndarray,
+                  fps: float | None) -> list[Region]:
+    """Collision regions of ``model`` with table ``params`` over ``frames`` ``(N, H, W)``.
+
+    ``fps`` is the clip's frame rate, given to the model as the pipeline gives it
+    (a model whose windows run in seconds needs it).
+    """
     m = make_model(model, params)
+    set_frame_rate = getattr(m, "set_frame_rate", None)
+    if set_frame_rate is not None:
+        set_frame_rate(fps)
     flags = np.empty(len(frames), dtype=bool)
     for i, frame in enumerate(frames):
         flags[i] = m.step(frame[None])["alarm"][0]
@@ -46,7 +54,8 @@ def _init(clips: Sequence[Clip]) -> None:
 
 def _run(args: tuple[str, Any, int]) -> list[Region]:
     model, params, index = args
-    return alarm_regions(model, params, _clips[index].frames)
+    clip = _clips[index]
+    return alarm_regions(model, params, clip.frames, clip.fps)
 
 
 class Evaluator:
@@ -76,7 +85,8 @@ class Evaluator:
     def regions(self, params: Any, indices: Sequence[int]) -> list[list[Region]]:
         """The alarm regions of each clip of ``indices``, in that order."""
         if self.pool is None:
-            return [alarm_regions(self.model, params, self.clips[i].frames) for i in indices]
+            return [alarm_regions(self.model, params, self.clips[i].frames, self.clips[i].fps)
+                    for i in indices]
         # Longest clips first, so that no worker is left with a long one at the end.
         order = sorted(indices, key=lambda i: -len(self.clips[i].frames))
         done = dict(zip(order, self.pool.map(_run, [(self.model, params, i) for i in order],
