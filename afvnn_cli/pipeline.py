@@ -32,6 +32,9 @@ if TYPE_CHECKING:
 
 Progress = Callable[[int, "int | None"], None]
 
+#: Gray image bytes a decode-ahead reader hands over at once (see video.prefetch).
+_HAND_OVER_BYTES = 2 << 20
+
 
 @dataclass
 class RunResult:
@@ -123,17 +126,19 @@ def run_frames_multi(
                 set_frame_rate(info.fps)
         start = time.perf_counter()
         try:
-            lanes = list(zip(models, keys, stores, opened, strict=True))
+            lanes = [(model, ks, ks[2:], store, mine)
+                     for model, ks, store, mine in zip(models, keys, stores, opened, strict=True)]
             for frame in between_frames(frames):
                 gray = frame.gray[None]
-                for model, ks, store, mine in lanes:
+                for model, ks, outputs, store, mine in lanes:
                     out = model.step(gray)
-                    record: dict[str, Any] = {"frame": frame.index, "time_s": frame.time_s}
-                    for k in ks[2:]:
-                        record[k] = out[k].item()  # (1,) array -> Python scalar
-                    store.append(tuple(record.values()))
-                    for sink in mine:
-                        sink.write(record, frame.gray)
+                    # (1,) arrays -> Python scalars; the record dict only when a sink reads it.
+                    row = (frame.index, frame.time_s, *[out[k].item() for k in outputs])
+                    store.append(row)
+                    if mine:
+                        record = dict(zip(ks, row, strict=True))
+                        for sink in mine:
+                            sink.write(record, frame.gray)
                 if progress is not None:
                     progress(frame.index + 1, infos[0].frame_count)
         except KeyboardInterrupt:
@@ -210,8 +215,11 @@ def run_models(
                    video.frame_count, models)
     # Decode on a reader thread, overlapping the models; closing joins it. The reader
     # decodes and converts to gray, the resize runs here (the split measured fastest,
-    # docs/performance.md); two images ahead bound the queue's memory for large frames.
-    images = prefetch(video.images(), depth=2) if decode_ahead else video.images()
+    # docs/performance.md); two hand-overs of at most ~2 MiB of images each bound the
+    # queue's memory, and many small frames go over in one.
+    batch = max(1, _HAND_OVER_BYTES // max(1, video.input_width * video.input_height))
+    images = (prefetch(video.images(), depth=2, batch=batch) if decode_ahead
+              else video.images())
     it = video.frames(images)
     try:
         # Peek the first frame so that an empty video fails before any output is opened.

@@ -197,13 +197,12 @@ class VideoSource:
         self.close()
 
 
-_END = object()
 # How often a reader blocked on a full queue checks whether the consumer has gone.
 _POLL_S = 0.05
 
 
-def prefetch(items: Iterable[T], depth: int = 4) -> Generator[T, None, None]:
-    """Iterate ``items`` on a reader thread, at most ``depth`` items ahead of the caller.
+def prefetch(items: Iterable[T], depth: int = 4, batch: int = 1) -> Generator[T, None, None]:
+    """Iterate ``items`` on a reader thread, at most ``depth`` hand-overs ahead of the caller.
 
     Decoding (OpenCV releases the GIL) then overlaps with the caller's work. The
     items arrive in order; an exception raised by ``items`` (``VideoError``,
@@ -221,13 +220,22 @@ def prefetch(items: Iterable[T], depth: int = 4) -> Generator[T, None, None]:
         Any iterable; it is only touched by the reader thread.
     depth
         Capacity of the queue between the threads (>= 1).
+    batch
+        Most items per hand-over (>= 1). While the caller is busy (the queue not
+        empty) the reader gathers up to ``batch`` items and hands them over at once;
+        a hand-over costs two lock round trips and GIL switches, ~50 us of CPU,
+        as much as decoding a small frame. While the caller waits, each item goes
+        at once. At most ``(depth + 1) * batch`` items are held.
     """
     if depth < 1:
         raise ValueError(f"prefetch depth must be >= 1, got {depth}")
-    slots: queue.Queue[tuple[object, BaseException | None]] = queue.Queue(maxsize=depth)
+    if batch < 1:
+        raise ValueError(f"prefetch batch must be >= 1, got {batch}")
+    # (items, last, error): the reader's hand-overs; ``last`` ends the iteration.
+    slots: queue.Queue[tuple[list[T], bool, BaseException | None]] = queue.Queue(maxsize=depth)
     stop = threading.Event()
 
-    def put(entry: tuple[object, BaseException | None]) -> bool:
+    def put(entry: tuple[list[T], bool, BaseException | None]) -> bool:
         while not stop.is_set():
             try:
                 slots.put(entry, timeout=_POLL_S)
@@ -238,13 +246,17 @@ def prefetch(items: Iterable[T], depth: int = 4) -> Generator[T, None, None]:
 
     def read() -> None:
         source = iter(items)
+        group: list[T] = []
         try:
             for item in source:
-                if not put((item, None)):
-                    return
-            put((_END, None))
+                group.append(item)
+                if len(group) >= batch or slots.empty():
+                    if not put((group, False, None)):
+                        return
+                    group = []
+            put((group, True, None))
         except BaseException as exc:  # handed to the consumer, re-raised there
-            put((_END, exc))
+            put((group, True, exc))
         finally:
             close = getattr(source, "close", None)
             if close is not None:
@@ -254,12 +266,12 @@ def prefetch(items: Iterable[T], depth: int = 4) -> Generator[T, None, None]:
     reader.start()
     try:
         while True:
-            item, error = slots.get()
-            if item is _END:
+            group, last, error = slots.get()
+            yield from group
+            if last:
                 if error is not None:
                     raise error
                 return
-            yield item  # type: ignore[misc]
     finally:
         stop.set()
         reader.join()

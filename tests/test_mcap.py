@@ -20,6 +20,8 @@ import pandas as pd
 import pytest
 from click.testing import CliRunner
 from conftest import looming_frames, write_video
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from jsonschema import Draft202012Validator
 from mcap.reader import make_reader
 
@@ -30,6 +32,7 @@ from afvnn_cli.models.afvnn import AFVNNModel
 from afvnn_cli.params import Params
 from afvnn_cli.pipeline import frames_from_arrays, run_frames
 from afvnn_cli.video import Frame
+from afvnn_cli.writers import mcap_writer
 from afvnn_cli.writers.base import RunInfo
 from afvnn_cli.writers.mcap_writer import ALARM_TOPIC, FRAME_TOPIC, SIGNALS_TOPIC, MCAPWriter
 
@@ -292,3 +295,19 @@ def test_reader_errors_are_one_line(tmp_path: Path) -> None:
         assert "\n" not in str(err.value)
     with pytest.raises(McapReadError, match="not found"):
         read_mcap_metadata(tmp_path / "missing.mcap")
+
+
+_VALUES = st.one_of(
+    st.integers(-(2**70), 2**70), st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from([0.0, -0.0, 1e-310, 5e-324, 1.7976931348623157e308, True, False]),
+    st.text(max_size=4))
+
+
+@settings(max_examples=150, deadline=None, database=None, derandomize=True)
+@given(st.lists(_VALUES, min_size=3, max_size=3))
+def test_fast_signals_encoding_is_byte_for_byte_json_dumps(values: list[Any]) -> None:
+    keys = ("frame", "time_s", "membrane_potential")
+    record = dict(zip(keys, values, strict=True))
+    expected = json.dumps({k: mcap_writer.finite(v) for k, v in record.items()},
+                          allow_nan=False, separators=(",", ":")).encode()
+    assert mcap_writer.signals_encoder(keys)(record) == expected

@@ -94,6 +94,26 @@ def test_queue_is_bounded():
 def test_depth_must_be_positive():
     with pytest.raises(ValueError, match="depth"):
         next(prefetch([1], depth=0))
+    with pytest.raises(ValueError, match="batch"):
+        next(prefetch([1], batch=0))
+
+
+def test_batched_hand_overs_keep_order_errors_and_the_bound():
+    assert list(prefetch(Source(203), depth=2, batch=8)) == list(range(203))
+    got = []
+    with pytest.raises(VideoTruncatedError):
+        for item in prefetch(Source(fail_after=13, error=VideoTruncatedError("cut")), batch=4):
+            got.append(item)
+            time.sleep(0.01)  # a busy caller: the reader gathers items
+    assert got == list(range(13))
+    source = Source(1000)
+    gen = prefetch(source, depth=2, batch=8)
+    assert next(gen) == 0
+    time.sleep(0.3)
+    # the first hand-over, two queued of at most 8, the group the blocked reader holds
+    assert source.produced <= 1 + 2 * 8 + 8
+    gen.close()
+    assert source.closed and not _prefetch_threads()
 
 
 class _InterruptAt(AFVNNModel):

@@ -4,11 +4,15 @@ from __future__ import annotations
 
 import os
 import sys
+import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+#: Seconds between two updates of a frame progress bar.
+_PROGRESS_EVERY_S = 0.05
 
 console = Console(highlight=False)
 err_console = Console(stderr=True, highlight=False)
@@ -35,8 +39,13 @@ def frame_progress(enabled: bool, label: str) -> Iterator[Callable[[int, int | N
         transient=True,
     ) as bar:
         task = bar.add_task(label, total=None)
+        shown = [-_PROGRESS_EVERY_S]
 
         def update(done: int, total: int | None) -> None:
-            bar.update(task, completed=done, total=total)
+            # The bar redraws 10 times a second; an update per frame would cost ~10 us each.
+            now = time.monotonic()
+            if now - shown[0] >= _PROGRESS_EVERY_S or done == total:
+                shown[0] = now
+                bar.update(task, completed=done, total=total)
 
         yield update

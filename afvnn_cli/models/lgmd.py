@@ -125,7 +125,8 @@ def grouping_layer(
     s
         The S layer, ``(B, H, W)`` float.
     out, ce
-        Optional arrays of ``s``'s shape and dtype for G and ``Ce``.
+        Optional arrays of ``s``'s shape and dtype for G and ``Ce``; they may be the
+        same array (G then overwrites ``Ce``), not ``s``.
 
     Returns
     -------
@@ -214,8 +215,10 @@ class LgmdModel:
         b = self._buf
         first = b is None or b["lum"].shape != frames.shape
         if b is None or first:
+            # Six images: S overwrites W_I * I and G overwrites Ce (each is dead by then),
+            # so that the model stays in cache beside another one (--model afvnn,lgmd).
             b = self._buf = {k: np.zeros(frames.shape, self._dtype)
-                             for k in ("lum", "prev_lum", "p", "prev_p", "i", "s", "ce", "g")}
+                             for k in ("lum", "prev_lum", "p", "prev_p", "s", "g")}
         lum = b["lum"]
         np.copyto(lum, frames, casting="unsafe")
         if P.luminance_scale == "unit":
@@ -226,9 +229,9 @@ class LgmdModel:
         prev_p = b["prev_p"]
         p = photoreceptor_layer(lum, b["prev_lum"], prev_p, P.persistence, out=b["p"])
         e = excitation_layer(p)
-        wi = inhibition_layer(prev_p, self._weighted_kernel, out=b["i"])
+        wi = inhibition_layer(prev_p, self._weighted_kernel, out=b["s"])
         s = summation_layer(e, wi, out=b["s"])
-        g, omega = grouping_layer(s, P.C_w, P.delta_c, P.C_de, P.T_de, out=b["g"], ce=b["ce"])
+        g, omega = grouping_layer(s, P.C_w, P.delta_c, P.C_de, P.T_de, out=b["g"], ce=b["g"])
         k, kappa = lgmd_potential(g)
         f = ffi_value(prev_p)
         kept = np.array([cv2.countNonZero(image) for image in g], dtype=np.int64)

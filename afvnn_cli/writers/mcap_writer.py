@@ -43,7 +43,9 @@ from __future__ import annotations
 import base64
 import json
 import math
+import operator
 import os
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -151,6 +153,29 @@ def _dumps(obj: dict[str, Any]) -> bytes:
     return json.dumps(obj, allow_nan=False, separators=(",", ":")).encode()
 
 
+_NUMBERS = frozenset((int, float))
+
+
+def signals_encoder(keys: tuple[str, ...]) -> Callable[[dict[str, Any]], bytes]:
+    """The JSON of a per-frame message, byte for byte ``_dumps({k: finite(record[k])})``.
+
+    A record of finite ``int`` and ``float`` values (every record a model makes) is
+    formatted through one ``%r`` template, as ``json.dumps`` writes numbers with their
+    ``repr``: ~3 us a message instead of ~25. Anything else (a bool, a string, a
+    non-finite float) takes ``json.dumps``.
+    """
+    template = "{" + ",".join(f"{json.dumps(k)}:%r" for k in keys) + "}"
+    values_of = operator.itemgetter(*keys)
+
+    def encode(record: dict[str, Any]) -> bytes:
+        values = values_of(record)
+        if _NUMBERS.issuperset(map(type, values)) and math.isfinite(sum(values)):
+            return (template % values).encode()
+        return _dumps({k: finite(record[k]) for k in keys})
+
+    return encode
+
+
 def run_metadata(info: RunInfo, frames: int, partial: bool) -> dict[str, str]:
     """The ``afvnn`` metadata record: MCAP metadata maps strings to strings."""
     meta = {
@@ -190,6 +215,7 @@ class MCAPWriter:
     def open(self, info: RunInfo) -> None:
         self.info = info
         self._keys = (*info.columns, *info.debug_columns)
+        self._encode = signals_encoder(self._keys)
         self._file = AtomicFile(self.path, "wb")
         self._mcap = Writer(self._file.file, compression=CompressionType.ZSTD)
         self._mcap.start(profile="", library=f"afvnn {info.version}")
@@ -210,18 +236,19 @@ class MCAPWriter:
             topic=topic, message_encoding=MessageEncoding.JSON, schema_id=schema_id
         )
 
-    def _add(self, channel: int, time_s: float, message: dict[str, Any], sequence: int) -> None:
+    def _add(self, channel: int, time_s: float, message: dict[str, Any] | bytes,
+             sequence: int) -> None:
         ns = to_nanoseconds(time_s)
-        self._mcap.add_message(
-            channel, log_time=ns, publish_time=ns, data=_dumps(message), sequence=sequence
-        )
+        data = message if isinstance(message, bytes) else _dumps(message)
+        self._mcap.add_message(channel, log_time=ns, publish_time=ns, data=data,
+                               sequence=sequence)
 
     def write(self, record: dict[str, Any], frame: Any = None) -> None:
-        message = {k: finite(record[k]) for k in self._keys}
         if self._signals is None:
+            message = {k: finite(record[k]) for k in self._keys}
             self._signals = self._channel(SIGNALS_TOPIC, signals_schema(message, self.info.model))
         time_s, index = record["time_s"], record["frame"]
-        self._add(self._signals, time_s, message, index)
+        self._add(self._signals, time_s, self._encode(record), index)
         if self._alarm is not None:
             self._alarm_change(record)
         if self._frame is not None and frame is not None:
