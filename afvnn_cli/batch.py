@@ -23,8 +23,8 @@ from pathlib import Path
 from typing import Any
 
 from afvnn_cli.errors import AfvnnError, LabelsError, VideoError, VideoTruncatedError
+from afvnn_cli.evaluation.document import ModelResult, Status, VideoRecord, score_to_dict
 from afvnn_cli.evaluation.metrics import VideoScore, score_video
-from afvnn_cli.evaluation.reports import merge_models, score_to_dict
 from afvnn_cli.frame_cache import ClipFrames, load_frames
 from afvnn_cli.labels import Labels
 from afvnn_cli.models import PRIMARY, build_models
@@ -34,8 +34,6 @@ from afvnn_cli.pipeline import frame_size, run_clip, run_models
 VIDEO_EXTENSIONS = frozenset(
     (".mp4", ".avi", ".mov", ".mkv", ".m4v", ".mpg", ".mpeg", ".wmv", ".webm")
 )
-
-OK, ERROR, MISSING, UNLABELLED = "ok", "error", "missing", "unlabelled"
 
 Region = tuple[int, int]
 Progress = Callable[[str, int], None]
@@ -247,47 +245,35 @@ def source_stat(path: str | os.PathLike[str]) -> dict[str, int] | None:
 
 
 def video_row(entry: Entry, results: Sequence[VideoResult] | None, models: Sequence[str],
-              tolerance: int) -> tuple[dict[str, Any], dict[str, VideoScore]]:
-    """A video's record of the results document, for one model or several, and its scores.
+              tolerance: int) -> tuple[VideoRecord, dict[str, VideoScore]]:
+    """A video's record of the results document, and each scored model's score.
 
-    One model: the record of :func:`video_record`. Several: their records merged
-    (:func:`~afvnn_cli.evaluation.reports.merge_models`). A video that really ran
-    (not a made-up error row) also records its file's ``source`` size and mtime.
+    ``results`` holds one result per model (None: the video is missing). A video
+    that failed part-way keeps the frames and regions it reached but is not
+    scored: its status is ``error``. A video that really ran (not a made-up error
+    row) also records its file's ``source`` size and mtime.
     """
-    records, scores = {}, {}
-    for i, m in enumerate(models):
-        records[m], score = video_record(entry, results[i] if results else None, tolerance)
-        if score is not None:
-            scores[m] = score
-    record = records[models[0]] if len(models) == 1 else merge_models(records)
-    if results and all(r.done for r in results) and entry.path is not None:
-        record["source"] = source_stat(entry.path)
+    record = VideoRecord(entry.name,
+                         truth=None if entry.truth is None else [list(r) for r in entry.truth])
+    if results is None:
+        record.status, record.error = Status.MISSING, "labelled but not found in the folder"
+        record.models = {m: ModelResult() for m in models}
+        return record, {}
+    # The models ran over one decode: frames, fps, time and any error are shared.
+    first = results[0]
+    record.frames, record.fps, record.seconds = first.frames, first.fps, round(first.seconds, 3)
+    record.models = {m: ModelResult([list(r) for r in result.regions], dict(result.outputs))
+                     for m, result in zip(models, results, strict=True)}
+    scores: dict[str, VideoScore] = {}
+    if first.error:
+        record.status, record.error = Status.ERROR, first.error
+    elif entry.truth is None:
+        record.status = Status.UNLABELLED
+    else:
+        for m, result in zip(models, results, strict=True):
+            scores[m] = score_video(entry.truth, result.regions, result.frames, result.fps,
+                                    tolerance)
+            record.models[m].metrics = score_to_dict(scores[m])
+    if all(r.done for r in results) and entry.path is not None:
+        record.source = source_stat(entry.path)
     return record, scores
-
-
-def video_record(entry: Entry, result: VideoResult | None,
-                 tolerance: int) -> tuple[dict[str, Any], VideoScore | None]:
-    """One video's entry of the results document, and its score (None when not scored).
-
-    A video that failed part-way keeps the frames and regions it reached but is
-    not scored: its status is ``error``.
-    """
-    record: dict[str, Any] = {
-        "name": entry.name, "status": OK, "frames": 0, "fps": None, "seconds": 0.0,
-        "truth": None if entry.truth is None else [list(r) for r in entry.truth],
-        "detected": [], "error": None, "outputs": {}, "metrics": None,
-    }
-    if result is None:
-        record.update(status=MISSING, error="labelled but not found in the folder")
-        return record, None
-    record.update(frames=result.frames, fps=result.fps, seconds=round(result.seconds, 3),
-                  detected=[list(r) for r in result.regions], outputs=dict(result.outputs))
-    if result.error:
-        record.update(status=ERROR, error=result.error)
-        return record, None
-    if entry.truth is None:
-        record["status"] = UNLABELLED
-        return record, None
-    score = score_video(entry.truth, result.regions, result.frames, result.fps, tolerance)
-    record["metrics"] = score_to_dict(score)
-    return record, score

@@ -16,53 +16,43 @@ from pathlib import Path
 from typing import Any
 
 from afvnn_cli.batch import VideoResult, VideoTask, source_stat, task_outputs
-from afvnn_cli.evaluation.reports import model_view
-from afvnn_cli.models import PRIMARY
+from afvnn_cli.evaluation.document import Document
 
 
 def run_settings(models: Sequence[str], tables: Mapping[str, Any]) -> dict[str, Any]:
     """What makes two runs' results interchangeable, as stored in the results document.
 
-    ``tables`` maps each model to its parameter table: the primary model's is
-    stored as ``params``, every other model's that is run as ``<name>_params``.
+    ``tables`` maps each model to its parameter table; every model run is
+    stored alike, under ``params[name]``.
     """
-    settings: dict[str, Any] = {"model": ",".join(models), "models": list(models),
-                                "params": tables[PRIMARY].to_dict()}
-    for m in models:
-        if m != PRIMARY:
-            settings[f"{m}_params"] = tables[m].to_dict()
-    return settings
+    return {"models": list(models), "params": {m: tables[m].to_dict() for m in models}}
 
 
-def _same(doc: Mapping[str, Any], settings: Mapping[str, Any]) -> bool:
+def _same(doc: Document, settings: Mapping[str, Any]) -> bool:
     # Compare in JSON form: tuples in a parameter table come back from the file as lists.
     wanted = json.loads(json.dumps(settings))
-    have = {"models": [doc.get("model")], **doc}  # a version 1 document has no "models"
-    return all(have.get(k) == v for k, v in wanted.items())
+    return doc.models == wanted["models"] and doc.params == wanted["params"]
 
 
-def reusable(doc: Mapping[str, Any], tasks: Sequence[VideoTask],
+def reusable(doc: Document, tasks: Sequence[VideoTask],
              settings: Mapping[str, Any]) -> dict[str, list[VideoResult]]:
     """The results of ``tasks`` that ``doc`` (an earlier run's results) already holds."""
     if not _same(doc, settings):
         return {}
-    models = list(settings["models"])
-    views = {m: {v["name"]: v for v in model_view(dict(doc), m)["videos"]} for m in models}
-    shared = {v["name"]: v for v in doc["videos"]}
+    videos = {v.name: v for v in doc.videos}
     out: dict[str, list[VideoResult]] = {}
     for task in tasks:
-        old = shared.get(task.name)
-        if old is None or not old.get("source") or old["source"] != source_stat(task.path):
+        old = videos.get(task.name)
+        if old is None or not old.source or old.source != source_stat(task.path):
             continue
         expected = task_outputs(task)
-        records = [views[m][task.name] for m in task.models]
-        if any(r["outputs"] != expected[m] or not all(Path(p).exists()
-                                                    for p in r["outputs"].values())
-               for m, r in zip(task.models, records, strict=True)):
+        mine = [old.models[m] for m in task.models]
+        if any(r.outputs != expected[m] or not all(Path(p).exists() for p in r.outputs.values())
+               for m, r in zip(task.models, mine, strict=True)):
             continue
         out[task.name] = [
-            VideoResult(task.name, task.path, frames=r["frames"], fps=r["fps"],
-                        regions=[(a, b) for a, b in r["detected"]], seconds=r["seconds"],
-                        outputs=dict(r["outputs"]), error=r["error"], model=m)
-            for m, r in zip(task.models, records, strict=True)]
+            VideoResult(task.name, task.path, frames=old.frames, fps=old.fps,
+                        regions=[(a, b) for a, b in r.detected], seconds=old.seconds,
+                        outputs=dict(r.outputs), error=old.error, model=m)
+            for m, r in zip(task.models, mine, strict=True)]
     return out

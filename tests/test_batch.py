@@ -102,9 +102,10 @@ def test_serial_and_parallel_give_the_same_results(folder: Path, tmp_path: Path)
     assert [v["name"] for v in doc["videos"]] == ["approach.avi", "nested/loom.AVI", "still.avi"]
     assert [v["frames"] for v in doc["videos"]] == [60, 40, 20]
     assert doc["videos"][2]["truth"] == [] and doc["videos"][0]["truth"] == [[40, 50]]
-    assert doc["totals"]["videos"] == 3 and doc["totals"]["regions"] == 2
+    t = doc["totals"]["models"]["afvnn"]
+    assert t["videos"] == 3 and t["regions"] == 2
     # Totals are the sums of the per-video frame counts.
-    assert doc["totals"]["fp"] == sum(v["metrics"]["fp"] for v in doc["videos"])
+    assert t["fp"] == sum(v["models"]["afvnn"]["metrics"]["fp"] for v in doc["videos"])
     assert doc["command"].startswith("afvnn batch ")
 
 
@@ -123,7 +124,7 @@ def test_corrupt_video_is_an_error_row_and_the_rest_go_on(folder: Path, tmp_path
     assert status == {"approach.avi": "ok", "corrupt.mp4": "error", "missing.avi": "missing",
                       "nested/loom.AVI": "ok", "still.avi": "ok"}
     corrupt = next(v for v in doc["videos"] if v["name"] == "corrupt.mp4")
-    assert "corrupt.mp4" in corrupt["error"] and corrupt["metrics"] is None
+    assert "corrupt.mp4" in corrupt["error"] and corrupt["models"]["afvnn"]["metrics"] is None
     suite = ET.parse(paths["xml"]).getroot().find("testsuite")
     assert suite is not None and suite.get("errors") == "2"
     assert "| corrupt.mp4 | 0 | 5-9 | none | error: " in paths["md"].read_text()
@@ -138,7 +139,7 @@ def test_unlabelled_video_is_run_not_scored(folder: Path, tmp_path: Path) -> Non
     doc = json.loads(out.read_text())
     assert {v["name"]: v["status"] for v in doc["videos"]} == {
         "approach.avi": "unlabelled", "nested/loom.AVI": "unlabelled", "still.avi": "ok"}
-    assert doc["totals"]["videos"] == 1 and doc["totals"]["unlabelled"] == 2
+    assert doc["totals"]["models"]["afvnn"]["videos"] == 1 and doc["totals"]["unlabelled"] == 2
 
 
 def test_per_video_outputs(folder: Path, tmp_path: Path) -> None:
@@ -150,7 +151,7 @@ def test_per_video_outputs(folder: Path, tmp_path: Path) -> None:
     rows = list(csv.DictReader((out / "nested" / "loom.csv").open()))
     assert len(rows) == 40 and rows[-1]["frame"] == "39"
     doc = json.loads((tmp_path / "r.json").read_text())
-    assert doc["videos"][0]["outputs"] == {
+    assert doc["videos"][0]["models"]["afvnn"]["outputs"] == {
         kind: str(out / f"approach.{ext}") for kind, ext in
         (("csv", "csv"), ("mcap", "mcap"), ("plot", "png"))}
     assert len(list((out / "approach.csv").open())) == 61  # header + 60 frames
@@ -169,8 +170,8 @@ def test_baseline_gate(folder: Path, tmp_path: Path) -> None:
     # A baseline in which loom scored higher than it does now: a drop, exit 1.
     doc = json.loads(base.read_text())
     loom = next(v for v in doc["videos"] if v["name"] == "nested/loom.AVI")
-    now_success = loom["metrics"]["success"]
-    loom["metrics"]["success"] = now_success + 0.5
+    now_success = loom["models"]["afvnn"]["metrics"]["success"]
+    loom["models"]["afvnn"]["metrics"]["success"] = now_success + 0.5
     better = tmp_path / "better.json"
     better.write_text(json.dumps(doc))
     worse = _invoke(str(folder), "--labels", labels, "--baseline", str(better), "--jobs", "1",
@@ -245,12 +246,13 @@ def test_real_clips(real_clips: Path, tmp_path: Path) -> None:
         assert abs(video["frames"] - cap.get(cv2.CAP_PROP_FRAME_COUNT)) <= 2
         cap.release()
         assert video["truth"] == [list(r) for r in labels[video["name"]]]
-    by_name = {v["name"]: v for v in doc["videos"]}
+    by_name = {v["name"]: v["models"]["afvnn"] for v in doc["videos"]}
     assert by_name[pos]["metrics"]["success"] in (0.0, 0.5, 1.0)
     assert by_name[neg]["metrics"]["success"] is None
     # On a negative every alarm is a false alarm.
     assert by_name[neg]["metrics"]["false_alarms"] == by_name[neg]["detected"]
-    assert doc["totals"]["videos"] == 2 and doc["totals"]["negatives"] == 1
+    t = doc["totals"]["models"]["afvnn"]
+    assert t["videos"] == 2 and t["negatives"] == 1
 
 
 _AFTER_OPENCV_POOL = """

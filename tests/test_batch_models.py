@@ -13,7 +13,9 @@ from test_batch import _invoke, folder  # noqa: F401  (folder is a fixture)
 
 import afvnn_cli.pipeline
 from afvnn_cli.cli.main import cli
-from afvnn_cli.evaluation.reports import format_regions, model_view, regressions
+from afvnn_cli.evaluation.document import Document
+from afvnn_cli.evaluation.regressions import regressions
+from afvnn_cli.evaluation.render import format_regions
 from afvnn_cli.video import VideoSource
 
 NAMES = ["approach.avi", "nested/loom.AVI", "still.avi"]
@@ -45,22 +47,24 @@ def test_one_decode_equals_separate_batches(folder: Path, tmp_path: Path,  # noq
                                             decodes: list[str]) -> None:
     both = _batch(folder, tmp_path, "both", "--model", "afvnn,lgmd")
     assert sorted(decodes) == ["approach.avi", "loom.AVI", "still.avi"]  # once each
-    assert both["models"] == ["afvnn", "lgmd"] and both["model"] == "afvnn,lgmd"
+    assert both["models"] == ["afvnn", "lgmd"] and "model" not in both
     assert " --model afvnn,lgmd " in both["command"]
     for m in ("afvnn", "lgmd"):
         alone = _batch(folder, tmp_path, m, "--model", m)
-        view = model_view(both, m)
-        assert [v["name"] for v in view["videos"]] == NAMES
-        for v, w in zip(view["videos"], alone["videos"], strict=True):
-            assert (v["frames"], v["detected"], v["metrics"]) == (
-                w["frames"], w["detected"], w["metrics"])
+        assert [v["name"] for v in both["videos"]] == NAMES
+        for v, w in zip(both["videos"], alone["videos"], strict=True):
+            mine, its = v["models"][m], w["models"][m]
+            assert (v["frames"], mine["detected"], mine["metrics"]) == (
+                w["frames"], its["detected"], its["metrics"])
             # Per-model outputs are named per model, and hold what the model alone writes.
-            mine = Path(v["outputs"]["csv"])
-            assert mine.name.endswith(f".{m}.csv")
-            assert mine.read_bytes() == Path(w["outputs"]["csv"]).read_bytes()
-        assert view["totals"] == alone["totals"]
+            csv = Path(mine["outputs"]["csv"])
+            assert csv.name.endswith(f".{m}.csv")
+            assert csv.read_bytes() == Path(its["outputs"]["csv"]).read_bytes()
+        assert both["totals"]["models"][m] == alone["totals"]["models"][m]
+        assert both["totals"]["errors"] == alone["totals"]["errors"]
     # The two models really differ on this folder, or the comparison above proves little.
-    assert model_view(both, "afvnn")["videos"] != model_view(both, "lgmd")["videos"]
+    assert ([v["models"]["afvnn"] for v in both["videos"]]
+            != [v["models"]["lgmd"] for v in both["videos"]])
 
 
 def test_side_by_side_reports(folder: Path, tmp_path: Path) -> None:  # noqa: F811
@@ -76,7 +80,7 @@ def test_side_by_side_reports(folder: Path, tmp_path: Path) -> None:  # noqa: F8
     assert "| LGMD regions | LGMD success |" in header
     doc = json.loads(saved.read_text())
     row = next(line for line in lines if line.startswith("| nested/loom.AVI |")).split(" | ")
-    loom = {m: model_view(doc, m)["videos"][1] for m in ("afvnn", "lgmd")}
+    loom = {m: doc["videos"][1]["models"][m] for m in ("afvnn", "lgmd")}
     assert row[3] == format_regions(loom["afvnn"]["detected"])
     assert row[7] == format_regions(loom["lgmd"]["detected"])
     assert loom["afvnn"]["detected"] != loom["lgmd"]["detected"]
@@ -104,7 +108,7 @@ def test_baseline_gate_per_model(folder: Path, tmp_path: Path) -> None:  # noqa:
     assert _invoke(str(folder), "--labels", labels, "--json", str(base), "--jobs", "1",
                    "--model", "afvnn,lgmd", "--quiet").exit_code == 0
     doc = json.loads(base.read_text())
-    assert regressions(doc, doc) == []
+    assert regressions(Document.from_json(doc), Document.from_json(doc)) == []
     # LGMD scored higher on loom in the baseline than now: an LGMD regression only.
     loom = doc["videos"][1]["models"]["lgmd"]["metrics"]
     loom["success"] += 0.5
@@ -116,9 +120,10 @@ def test_baseline_gate_per_model(folder: Path, tmp_path: Path) -> None:  # noqa:
     lines = [line for line in res.stderr.splitlines() if "regression:" in line]
     assert len(lines) == 1 and lines[0].startswith("afvnn: regression: lgmd: nested/loom.AVI")
     # A single-model AFVNN baseline is compared with the AFVNN columns only ...
-    afvnn_only = model_view(json.loads(base.read_text()), "afvnn")
-    assert regressions(json.loads(base.read_text()), afvnn_only) == []
+    both = Document.from_json(json.loads(base.read_text()))
+    afvnn_only = both.only("afvnn")
+    assert regressions(both, afvnn_only) == []
     # ... and a model the baseline has but these results lack cannot pass silently.
-    lgmd_only = model_view(json.loads(base.read_text()), "lgmd")
+    lgmd_only = both.only("lgmd")
     assert regressions(afvnn_only, lgmd_only) == [
         "lgmd: model not in these results (baseline has lgmd)"]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -10,22 +11,19 @@ from typing import Any
 
 import pytest
 
-from afvnn_cli.batch import Entry, VideoResult, video_record
+from afvnn_cli.batch import Entry, VideoResult, video_row
 from afvnn_cli.errors import OutputError
-from afvnn_cli.evaluation.metrics import totals
-from afvnn_cli.evaluation.reports import (
+from afvnn_cli.evaluation.document import Document, Status, build_document, read_json, write_json
+from afvnn_cli.evaluation.regressions import regressions
+from afvnn_cli.evaluation.render import (
     append_step_summary,
-    read_json,
-    regressions,
     render_junit,
     render_markdown,
-    results_document,
-    write_json,
     write_reports,
 )
 
 
-def _doc() -> dict[str, Any]:
+def _doc() -> Document:
     """Seven videos covering every status and outcome."""
     rows = [
         # name, truth, detected (None: missing), error
@@ -40,15 +38,14 @@ def _doc() -> dict[str, Any]:
     records, scores = [], []
     for name, truth, detected, error in rows:
         entry = Entry(name, None if detected is None else Path(name), truth)
-        result = None if detected is None else VideoResult(
-            name, name, frames=80, fps=20.0, regions=detected, seconds=1.0, error=error)
-        record, score = video_record(entry, result, tolerance=0)
+        result = None if detected is None else [VideoResult(
+            name, name, frames=80, fps=20.0, regions=detected, seconds=1.0, error=error)]
+        record, score = video_row(entry, result, ["afvnn"], tolerance=0)
         records.append(record)
-        if score is not None:
-            scores.append(score)
-    return results_document(records, totals(scores), version="1.2.3", command="afvnn batch x",
-                            folder="x", model="afvnn", tolerance=0, params={"tau": 0.25},
-                            created="2026-01-01T00:00:00+00:00")
+        scores += score.values()
+    return build_document(records, {"afvnn": scores}, ["afvnn"], version="1.2.3",
+                          command="afvnn batch x", folder="x", tolerance=0,
+                          params={"afvnn": {"tau": 0.25}}, created="2026-01-01T00:00:00+00:00")
 
 
 def test_junit_essentials() -> None:
@@ -108,7 +105,7 @@ def test_markdown_table_and_totals() -> None:
 
 def test_markdown_cap_drops_rows_and_says_so() -> None:
     doc = _doc()
-    doc["videos"] = doc["videos"] * 200
+    doc.videos = doc.videos * 200
     full = render_markdown(doc)
     capped = render_markdown(doc, max_bytes=4000)
     assert len(full.encode()) > 4000 >= len(capped.encode())
@@ -121,7 +118,8 @@ def test_json_round_trip(tmp_path: Path) -> None:
     path = tmp_path / "r.json"
     write_json(doc, path)
     back = read_json(path)
-    assert back == json.loads(json.dumps(doc))
+    assert back == doc
+    assert json.loads(path.read_text()) == json.loads(json.dumps(doc.to_json()))
     assert render_markdown(back) == render_markdown(doc)
     assert render_junit(back) == render_junit(doc)
 
@@ -153,7 +151,7 @@ def test_step_summary_is_appended(tmp_path: Path, monkeypatch: pytest.MonkeyPatc
 
 def test_step_summary_stays_below_the_cap(tmp_path: Path) -> None:
     doc = _doc()
-    doc["videos"] = doc["videos"] * 100
+    doc.videos = doc.videos * 100
     summary = tmp_path / "summary.md"
     summary.write_text("x" * 1000)
     assert append_step_summary(doc, summary, limit=6000)
@@ -166,12 +164,65 @@ def test_regressions() -> None:
     base = _doc()
     assert regressions(base, base) == []
     now = copy.deepcopy(base)
-    by_name = {v["name"]: v for v in now["videos"]}
-    by_name["found.avi"]["metrics"]["success"] = 0.5
-    by_name["neg_clean.avi"]["metrics"]["false_alarms"] = [[1, 2]]
-    by_name["partial.avi"]["metrics"]["success"] = 1.0  # an improvement is no regression
+    by_name = {v.name: v.models["afvnn"] for v in now.videos}
+    by_name["found.avi"].metrics["success"] = 0.5
+    by_name["neg_clean.avi"].metrics["false_alarms"] = [[1, 2]]
+    by_name["partial.avi"].metrics["success"] = 1.0  # an improvement is no regression
     lines = regressions(now, base)
     assert lines == ["found.avi: success 100 % -> 50 %",
                      "neg_clean.avi: false alarms none -> 1-2"]
-    now["videos"] = [v for v in now["videos"] if v["name"] != "found.avi"]
+    now.videos = [v for v in now.videos if v.name != "found.avi"]
     assert regressions(now, base)[0] == "found.avi: absent from these results (was success 100 %)"
+
+
+def _as_version(doc: Document, version: int) -> dict[str, Any]:
+    """``doc`` as a one-model run of schema ``version`` 1 or 2 wrote it: model fields flat."""
+    data = doc.to_json()
+    (model,) = data.pop("models")
+    counts = {k: data["totals"][k] for k in ("errors", "unlabelled")}
+    data.update(schema_version=version, model=model, params=data["params"][model],
+                totals={**data["totals"]["models"][model], **counts})
+    for video in data["videos"]:
+        video.update(video.pop("models")[model])
+        if version == 1:
+            del video["source"]
+    if version == 2:
+        data["models"] = [model]
+    return data
+
+
+@pytest.mark.parametrize("version", [1, 2])
+def test_older_results_files_are_read_in_the_one_shape(tmp_path: Path, version: int) -> None:
+    doc = _doc()
+    path = tmp_path / "old.json"
+    path.write_text(json.dumps(_as_version(doc, version)))
+    old = read_json(path)
+    assert old.models == ["afvnn"] and old.params == {"afvnn": {"tau": 0.25}}
+    assert [v.models["afvnn"] for v in old.videos] == [v.models["afvnn"] for v in doc.videos]
+    assert render_markdown(old) == render_markdown(doc)
+    assert render_junit(old) == render_junit(doc)
+    assert regressions(doc, old) == [] and regressions(old, doc) == []
+
+
+def test_one_shape_whatever_the_number_of_models() -> None:
+    one = _doc()
+    two = dataclasses.replace(
+        one, models=["afvnn", "lgmd"], totals={**one.totals, "lgmd": one.totals["afvnn"]},
+        videos=[dataclasses.replace(v, models={**v.models, "lgmd": v.models["afvnn"]})
+                for v in one.videos])
+    shapes = []
+    for doc in (one, two):
+        data = doc.to_json()
+        shapes.append((sorted(data), sorted(data["videos"][0]), sorted(data["totals"])))
+        assert all(sorted(v["models"]) == doc.models for v in data["videos"])
+        assert sorted(data["totals"]["models"]) == doc.models
+    assert shapes[0] == shapes[1]
+    assert two.only("afvnn") == one
+
+
+def test_statuses_are_one_enum() -> None:
+    doc = _doc()
+    assert {v.status for v in doc.videos} == set(Status)
+    assert [s.value for s in Status if s.failed] == ["error", "missing"]
+    assert (doc.errors, doc.unlabelled) == (2, 1)
+    assert json.loads(json.dumps(doc.to_json()))["videos"][4]["status"] == "error"

@@ -136,7 +136,7 @@ def test_batch_results_reports_and_resume_of_the_third_model(clip: Path,
     res = invoke(*args, "--markdown", str(md), "--junit", str(xml))
     assert res.exit_code == 0, res.output
     doc = json.loads(results.read_text())
-    assert doc["models"] == ["afvnn", "tiny"] and doc["tiny_params"]["gain"] == 2.0
+    assert doc["models"] == ["afvnn", "tiny"] and doc["params"]["tiny"]["gain"] == 2.0
     video = doc["videos"][0]
     tiny: dict[str, Any] = video["models"]["tiny"]
     assert tiny["detected"] == [[1, N - 1]]
@@ -156,7 +156,7 @@ def test_batch_results_reports_and_resume_of_the_third_model(clip: Path,
     changed = invoke(*[a if a != "tiny.gain=2" else "tiny.gain=3" for a in args], "--resume")
     assert changed.exit_code == 0
     assert (csv.stat().st_ino, csv.stat().st_mtime_ns) != first
-    assert json.loads(results.read_text())["tiny_params"]["gain"] == 3.0
+    assert json.loads(results.read_text())["params"]["tiny"]["gain"] == 3.0
     report = invoke("report", str(results), "--markdown", str(tmp_path / "again.md"), "-q")
     assert report.exit_code == 0
     assert "TINY regions" in (tmp_path / "again.md").read_text()

@@ -37,17 +37,14 @@ from afvnn_cli.errors import (
     OutputError,
     VideoError,
 )
-from afvnn_cli.evaluation.metrics import VideoScore, clip_warnings, totals
-from afvnn_cli.evaluation.reports import (
+from afvnn_cli.evaluation.document import Document, Status, build_document, read_json, write_json
+from afvnn_cli.evaluation.metrics import VideoScore, clip_warnings
+from afvnn_cli.evaluation.regressions import regressions
+from afvnn_cli.evaluation.render import (
     headers,
-    model_names,
-    read_json,
-    regressions,
-    results_document,
     right_aligned,
     table_rows,
     totals_lines,
-    write_json,
     write_reports,
 )
 from afvnn_cli.executors import EXECUTORS, import_distributed, run_tasks
@@ -57,10 +54,8 @@ from afvnn_cli.outputs import check_clashes, output_dir, output_stems
 from afvnn_cli.resume import reusable, run_settings
 from afvnn_cli.version import __version__
 
-Doc = dict[str, Any]
 
-
-def print_results(doc: Doc) -> None:
+def print_results(doc: Document) -> None:
     """The per-video table and the totals, on the terminal.
 
     With several models only their regions and success are columns (the
@@ -68,14 +63,15 @@ def print_results(doc: Doc) -> None:
     """
     cols = headers(doc)
     keep = [i for i, h in enumerate(cols)
-            if len(model_names(doc)) == 1 or not h.endswith(_TERMINAL_DROPS)]
+            if len(doc.models) == 1 or not h.endswith(_TERMINAL_DROPS)]
     table = Table(title="afvnn batch results")
     for i in keep:
         table.add_column(cols[i], justify="right" if right_aligned(cols[i]) else "left",
                          overflow="fold", min_width=12 if cols[i] == "video" else None)
-    style = {"ok": None, "unlabelled": "dim", "error": "red", "missing": "red"}
-    for video, row in zip(doc["videos"], table_rows(doc), strict=True):
-        table.add_row(*(row[i] for i in keep), style=style[video["status"]])
+    style = {Status.OK: None, Status.UNLABELLED: "dim", Status.ERROR: "red",
+             Status.MISSING: "red"}
+    for video, row in zip(doc.videos, table_rows(doc), strict=True):
+        table.add_row(*(row[i] for i in keep), style=style[video.status])
     console.print(table)
     for line in totals_lines(doc):
         console.print(line, markup=False)
@@ -161,7 +157,7 @@ def _entries(folder: str, labels_path: str) -> list[Entry]:
 
 
 def _document(entries: list[Entry], results: dict[str, list[VideoResult]],
-              tasks: dict[str, VideoTask], final: bool, meta: dict[str, Any]) -> Doc:
+              tasks: dict[str, VideoTask], final: bool, meta: dict[str, Any]) -> Document:
     """The results document of the videos done so far (``final``: of every video).
 
     ``meta`` holds the document's run fields, among them ``models`` and ``tolerance``.
@@ -181,9 +177,7 @@ def _document(entries: list[Entry], results: dict[str, list[VideoResult]],
         records.append(record)
         for m, s in score.items():
             scores[m].append(s)
-    summed = (totals(scores[names[0]]) if len(names) == 1
-              else {m: totals(scores[m]) for m in names})
-    return results_document(records, summed, **meta)
+    return build_document(records, scores, **meta)
 
 
 @click.command()
@@ -280,7 +274,7 @@ def batch(ctx: click.Context, folder: str, labels_path: str, out_dir: str | None
                     labels=str(labels_path), **settings, tolerance=tolerance,
                     executor=executor, jobs=jobs or os.cpu_count())
 
-        def document(final: bool, interrupted: bool = False) -> Doc:
+        def document(final: bool, interrupted: bool = False) -> Document:
             return _document(entries, results, tasks, final, {
                 **meta, "interrupted": interrupted, "complete": final and not interrupted,
                 "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
@@ -346,11 +340,11 @@ def _announce(message: str) -> None:
     click.echo(f"afvnn: {message}", err=True)
 
 
-def _exit(doc: Doc, baseline: Doc | None, interrupted: bool) -> None:
+def _exit(doc: Document, baseline: Document | None, interrupted: bool) -> None:
     if interrupted:
         click.echo("afvnn: error: interrupted; the reports hold the videos finished", err=True)
         sys.exit(EXIT_INTERRUPTED)
-    failed = doc["totals"]["errors"]
+    failed = doc.errors
     worse = regressions(doc, baseline) if baseline is not None else []
     for line in worse:
         click.echo(f"afvnn: regression: {line}", err=True)

@@ -6,7 +6,8 @@ import click
 
 from afvnn_cli.atomic import check_writable
 from afvnn_cli.cli.batch_cmd import print_results
-from afvnn_cli.evaluation.reports import read_json, write_reports
+from afvnn_cli.evaluation.document import read_json
+from afvnn_cli.evaluation.render import write_reports
 from afvnn_cli.outputs import check_clashes
 
 
