@@ -182,6 +182,13 @@ class Params(ParamTable):
     reference_fps: float = _p(
         30.0, "Frame rate at which l, S_p, N_p count with windows 'seconds', and the rate "
         "assumed for a source that reports none", lo=0, hi=10000, lo_open=True)
+    network_rate: str = _p(
+        "frame", "When Eq. (1)-(14) step: every 'frame' (the paper), or at 'reference' = "
+        "reference_fps (every round(fps / reference_fps)-th frame), outputs held between",
+        choices=("frame", "reference"))
+    repeat_threshold: float = _p(
+        0.0, "Skip a frame whose mean |difference| from the last frame the network saw is "
+        "below this, gray levels 0-255 (a repeated frame); 0: never", lo=0, hi=255)
     spike_at_zero: bool = _p(False, "Eq. (10): whether Y_lob = 0 = threshold counts as a spike")
     precision: str = _p(
         "float32", "Array precision of the retina, lamina and medulla (the lobula and AVCDM "

@@ -17,6 +17,7 @@ from afvnn_cli.avcdm.looming import (
     window_frames,
 )
 from afvnn_cli.models.afvnn import AFVNNModel
+from afvnn_cli.models.clock import NetworkClock
 from afvnn_cli.params import Params, load_params
 from afvnn_cli.pipeline import detect
 
@@ -98,7 +99,7 @@ def test_new_options_change_nothing_while_off() -> None:
     # Every cue parameter moved, but alarm_rule is the paper's: same records, same columns.
     moved = Params(ttc_threshold=5.0, ttc_exponent=1.0, growth_window=1.0, growth_floor=1.0,
                    ttc_min_level=0.0, ttc_expansion_gate=-1.0, ttc_persist=0.0,
-                   reference_fps=60.0)
+                   reference_fps=60.0, network_rate="reference")
     other = _run(AFVNNModel(moved), frames, 25.0)
     assert AFVNNModel(moved).debug_columns == AFVNNModel(Params()).debug_columns
     assert base.keys() == other.keys()
@@ -141,3 +142,33 @@ def test_forward_camera_config_is_quiet_on_receding_and_static(video: str) -> No
     df = detect(REPO / "sample_videos" / video, load_params(REPO / "afvnn_cli" / "configs" /
                                                             "forward-camera.yaml"))
     assert len(df) > 50 and not df["alarm"].any()
+
+
+def test_network_clock_steps_every_kth_frame_and_skips_repeats() -> None:
+    a = np.zeros((1, 8, 8), np.uint8)
+    b = np.full((1, 8, 8), 9, np.uint8)
+    clock = NetworkClock(every=1, repeat_threshold=0.5)
+    # A repeat of the last frame the network saw is skipped, a change is not.
+    assert [clock.ticks(f) for f in (a, a, b, b, a)] == [True, False, True, False, True]
+    off = NetworkClock(every=1, repeat_threshold=0.0)
+    assert all(off.ticks(a) for _ in range(4))
+
+
+def test_reference_rate_makes_60_fps_read_as_30() -> None:
+    frames = looming_frames(n=40, contact=36)
+    doubled = [f for f in frames for _ in (0, 1)]
+    P = Params(alarm_rule="time-to-contact", network_rate="reference", reference_fps=30.0)
+    at30 = _run(AFVNNModel(P), frames, 30.0)
+    at60 = _run(AFVNNModel(P), doubled, 60.0)
+    # Every other 60 fps frame is the 30 fps frame: the network's output is the same.
+    assert np.allclose(at60["medulla_sum"][::2], at30["medulla_sum"])
+    assert np.array_equal(at60["medulla_sum"][1::2], at60["medulla_sum"][::2])
+
+
+def test_repeated_frames_hold_the_network() -> None:
+    frames = looming_frames(n=40, contact=36)
+    repeated = [f for f in frames for _ in (0, 1)]
+    P = Params(alarm_rule="time-to-contact", repeat_threshold=0.2)
+    once = _run(AFVNNModel(P), frames, 30.0)
+    twice = _run(AFVNNModel(P), repeated, 60.0)
+    assert np.allclose(twice["medulla_sum"][::2], once["medulla_sum"])

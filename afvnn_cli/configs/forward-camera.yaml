@@ -14,6 +14,9 @@
 #   paper default: 5/12 hit, 2/12 alarmed;  LGMD baseline: 9/12 hit, 7/12 alarmed.
 # Expect the cross-validated figure on footage of your own, not the training one.
 alarm_rule: time-to-contact
+medulla_response: rectified   # |m|: edges of either sign of Eq. (5)'s sum; grows as TTC^-3.5 as steadily
+network_rate: reference       # the network steps at reference_fps (30): 60 fps video reads as 30
+repeat_threshold: 0.2         # a repeated frame (15 fps content in a 30 fps file) is skipped
 ttc_threshold: 0.8        # s: alarm while the estimated time to contact is at most this
 ttc_exponent: 3.5         # sum M ~ (time to contact)^-3.5 on constant-speed approaches
 growth_window: 0.3        # s: span of the least-squares slope of ln(sum M + floor)

@@ -14,8 +14,9 @@ from afvnn_cli.avcdm.looming import (
     window_frames,
 )
 from afvnn_cli.avcdm.spiking import AdaptiveThreshold
-from afvnn_cli.core.network import AFVNN
+from afvnn_cli.core.network import AFVNN, NetworkOutput
 from afvnn_cli.models.base import PlotStyle
+from afvnn_cli.models.clock import NetworkClock
 from afvnn_cli.params import Params
 
 
@@ -77,6 +78,9 @@ class AFVNNModel:
             l, S_p, N_p = (window_frames(n / P.reference_fps, fps) for n in (l, S_p, N_p))
             lam = P.lam * P.l / l
         self.network = AFVNN(P, self.batch)
+        every = max(1, round(fps / P.reference_fps)) if P.network_rate == "reference" else 1
+        self.clock = NetworkClock(every, P.repeat_threshold)
+        self._out: NetworkOutput | None = None
         self.threshold = AdaptiveThreshold(l, lam, P.tau, P.eps, P.spike_at_zero, self.batch)
         self.direction = DirectionBlocks(P.A_l, P.B_l, P.dt, P.shunting, P.direction_input)
         self.window = SpikeWindow(S_p, N_p, self.batch)
@@ -86,7 +90,9 @@ class AFVNNModel:
 
     def step(self, frames: np.ndarray) -> dict[str, np.ndarray]:
         """One frame per stream, ``(B, H, W)``, to the record of each stream."""
-        out = self.network.step(frames)
+        if self.clock.ticks(frames) or self._out is None:
+            self._out = self.network.step(frames)
+        out = self._out
         y = out.membrane_potential
         sigma, spike, y_hat, y_bar = self.threshold.step(y)  # Eq. (8)-(10)
         x_h, x_v, block = self.direction.step(out.m2)  # Eq. (13), (14)
