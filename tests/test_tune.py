@@ -290,7 +290,11 @@ def test_ctrl_c_writes_the_best_setting_so_far(clips_dir: Path, tmp_path: Path,
 
     monkeypatch.setattr(Tuner, "evaluate", interrupted)
     out = tmp_path / "i.yaml"
-    res = tune(clips_dir, out)
+    # Only tau is searched, so every trial is a valid table and runs the clips: a setting
+    # that breaks a cross-field rule would finish without evaluating and add a trial.
+    space = tmp_path / "tau-only.yaml"
+    space.write_text("search: [tau]\n")
+    res = tune(clips_dir, out, "--space", str(space))
     assert res.exit_code == 130
     assert "interrupted" in res.stderr and out.exists()
     assert "# written: INTERRUPTED" in out.read_text()
