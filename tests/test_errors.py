@@ -376,7 +376,7 @@ def test_a_region_past_the_end_is_clipped_with_one_warning(folder: Path, clip: P
     res = invoke("batch", str(folder), "--labels", str(labels), "--jobs", "1", "-q",
                  "--json", str(out))
     assert res.exit_code == 0 and res.stderr == warning
-    metrics = json.loads(out.read_text())["videos"][0]["metrics"]
+    metrics = json.loads(out.read_text())["videos"][0]["models"]["afvnn"]["metrics"]
     assert metrics["fn"] + metrics["tp"] == 10  # frames 20-29
     res = invoke("detect", str(clip), "--labels", str(labels), "--plot",
                  str(tmp_path / "p.png"), "-q")
