@@ -48,7 +48,9 @@ def _choice_line(result: TuneResult) -> str:
     if result.config.keep_tuned and start is not None and cv <= start:
         return (f"the tuned setting, kept by --keep-tuned although the start scores higher "
                 f"(CV {_num(cv)} <= start {_num(start)})")
-    return f"the tuned setting (CV {_num(cv)} > start {_num(start)})"
+    same = " = the start: no trial beat it on all clips" if (
+        result.final.best == result.config.start) else ""
+    return f"the tuned setting (CV {_num(cv)} > start {_num(start)}){same}"
 
 
 def summary_lines(result: TuneResult) -> list[str]:

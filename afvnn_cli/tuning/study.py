@@ -101,6 +101,8 @@ class StudyRun:
     best_trial: int | None = None
     trials: int = 0
     history: list[float | None] = field(default_factory=list)
+    #: The sampler's seed: ``--seed`` for the shipped fit, ``--seed + k`` for fold k.
+    seed: int = 0
     #: The held-out clips scored by :attr:`best` (empty for the shipped fit).
     held_out_scores: list[VideoScore] = field(default_factory=list)
 
@@ -241,14 +243,15 @@ class Tuner:
     def plan(self) -> tuple[StudyRun, list[StudyRun]]:
         """The shipped fit's study and one study per fold, none run yet."""
         every = list(range(len(self.clips)))
-        final = StudyRun("all clips", f"{self.name}.all", every, [])
+        final = StudyRun("all clips", f"{self.name}.all", every, [], seed=self.config.seed)
         k = self.config.folds
         if k < 2:
             return final, []
         folds = stratified_folds([c.name for c in self.clips],
                                  [c.positive for c in self.clips], k, self.config.seed)
         runs = [StudyRun(f"fold {i + 1}", f"{self.name}.fold{i + 1}of{k}",
-                         [j for j in every if j not in held], list(held))
+                         [j for j in every if j not in held], list(held),
+                         seed=self.config.seed + i + 1)
                 for i, held in enumerate(folds)]
         return final, runs
 
@@ -301,9 +304,8 @@ class Tuner:
             record.set_user_attr("version", __version__)
             record.set_user_attr("train", [self.clips[i].name for i in run.train])
             record.set_user_attr("held_out", [self.clips[i].name for i in run.held_out])
-        seed = self.config.seed + (0 if run.label == "all clips" else int(run.label.split()[1]))
         study = optuna.create_study(direction="maximize",
-                                    sampler=_sampler(optuna, self.config, seed))
+                                    sampler=_sampler(optuna, self.config, run.seed))
         finished = [t for t in record.get_trials(deepcopy=False) if t.state.is_finished()]
         study.add_trials(finished)
         start = _start_values(self.config)
@@ -318,8 +320,9 @@ class Tuner:
         trials = [t for t in study.get_trials(deepcopy=False) if t.state == complete]
         run.trials = len(trials)
         run.history = [t.value for t in trials]
-        if trials:
-            best = max(trials, key=lambda t: (t.value, -t.number))
+        valid = [t for t in trials if "invalid" not in t.user_attrs]
+        if valid:
+            best = max(valid, key=lambda t: (t.value, -t.number))
             run.best_value, run.best_trial = best.value, best.number
             run.best = self.config.space.table(self.config.start, best.params)
 
