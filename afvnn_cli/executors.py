@@ -13,12 +13,15 @@ several machines those paths must be on storage every worker sees.
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import logging
 import multiprocessing as mp
+import os
 import queue
 import signal
 import sys
 import threading
+import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from typing import Any
@@ -48,7 +51,9 @@ def run_tasks(tasks: Sequence[VideoTask], jobs: int, progress: Progress | None =
     """Yield each video's results as it finishes, on the chosen executor.
 
     On Ctrl-C pending videos are cancelled and :class:`KeyboardInterrupt` is
-    raised after the results already yielded, so the caller can keep them.
+    raised after the results already yielded, so the caller can keep them; the
+    local pool's results then also offer ``finish_running()`` and ``kill()``
+    (see :func:`finish_after_interrupt`).
 
     Raises
     ------
@@ -62,9 +67,44 @@ def run_tasks(tasks: Sequence[VideoTask], jobs: int, progress: Progress | None =
 
 # --- local: a process pool ---------------------------------------------------------------
 
-def init_worker(progress_queue: Any = None) -> None:
-    """Process-pool initializer: one OpenCV thread per worker, Ctrl-C left to the parent."""
+#: ``prctl`` option: the signal a Linux process gets when its parent dies.
+_PR_SET_PDEATHSIG = 1
+
+
+def die_with_parent(parent: int | None = None) -> None:
+    """Make this worker process exit as soon as its parent (pid ``parent``) is gone.
+
+    A parent killed by SIGKILL (a CI timeout, the OOM killer) cannot stop its
+    workers, and a worker left behind finishes its video and then waits forever.
+    On Linux the kernel sends SIGKILL with the parent's death (``PR_SET_PDEATHSIG``);
+    elsewhere a thread looks at the parent pid twice a second. ``parent`` None
+    means the current parent.
+    """
+    parent = os.getppid() if parent is None else parent
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError, AttributeError):
+            libc = ctypes.CDLL(None, use_errno=True)
+            if libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) == 0:
+                if os.getppid() != parent:  # it died before the prctl
+                    os._exit(1)
+                return
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True,
+                     name="afvnn-parent-watch").start()
+
+
+def _watch_parent(parent: int) -> None:
+    while os.getppid() == parent:
+        time.sleep(0.5)
+    os._exit(1)
+
+
+def init_worker(progress_queue: Any = None, parent: int | None = None) -> None:
+    """Process-pool initializer: one OpenCV thread per worker, Ctrl-C left to the parent.
+
+    The worker exits when ``parent`` dies (:func:`die_with_parent`).
+    """
     global _progress_queue
+    die_with_parent(parent)
     cv2.setNumThreads(1)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _progress_queue = progress_queue
@@ -107,7 +147,7 @@ def run_local(tasks: Sequence[VideoTask], jobs: int, progress: Progress | None =
     ctx = mp.get_context(start_method())
     q = ctx.Queue() if progress is not None else None
     pool = ProcessPoolExecutor(min(jobs, len(tasks)), mp_context=ctx,
-                               initializer=init_worker, initargs=(q,))
+                               initializer=init_worker, initargs=(q, os.getpid()))
     try:
         # The workers start on the first submit, with Ctrl-C ignored and OpenCV's pool
         # down to one thread: a forked child that resizes an inherited pool hangs.
@@ -117,7 +157,24 @@ def run_local(tasks: Sequence[VideoTask], jobs: int, progress: Progress | None =
     except BaseException:
         pool.shutdown(wait=False, cancel_futures=True)
         raise
-    return _PoolResults(pool, _collect(pool, owner, q, progress))
+    return _PoolResults(pool, owner, q, progress)
+
+
+def finish_after_interrupt(results: Results,
+                           record: Callable[[list[VideoResult]], None]) -> None:
+    """After a Ctrl-C: ``record`` the results of the videos still running, as they finish.
+
+    A second Ctrl-C meanwhile kills the workers. Executors with nothing running
+    past a Ctrl-C (this process; Dask, whose tasks are cancelled) record nothing.
+    """
+    finish = getattr(results, "finish_running", None)
+    if finish is None:
+        return
+    try:
+        for result in finish():
+            record(result)
+    except KeyboardInterrupt:
+        results.kill()  # type: ignore[attr-defined]
 
 
 def _run_here(tasks: Sequence[VideoTask], progress: Progress | None,
@@ -131,46 +188,67 @@ def _run_here(tasks: Sequence[VideoTask], progress: Progress | None,
 
 
 class _PoolResults(Iterator[list[VideoResult]]):
-    """The results of a started pool; ``close()`` before the first ``next`` still stops it.
+    """The results of a started pool, each video's as it finishes.
 
-    (A generator that never started ignores ``close()``, and the pool's exit handler
-    would then run every queued video before the interpreter exits.)
+    ``close()`` stops the pool even before the first ``next`` (a generator that
+    never started would ignore it, and the pool's exit handler would then run
+    every queued video before the interpreter exits). After a Ctrl-C,
+    :meth:`finish_running` yields the videos the workers are in the middle of,
+    so that every video whose outputs are written is reported; :meth:`kill`
+    stops the workers at once instead.
     """
 
-    def __init__(self, pool: ProcessPoolExecutor, results: Results):
-        self._pool, self._results = pool, results
+    def __init__(self, pool: ProcessPoolExecutor,
+                 owner: dict[Future[list[VideoResult]], VideoTask], q: Any,
+                 progress: Progress | None):
+        self._pool, self._owner, self._q, self._progress = pool, owner, q, progress
+        self._pending = set(owner)
+        self._ready: list[list[VideoResult]] = []
+
+    def _result(self, fut: Future[list[VideoResult]]) -> list[VideoResult]:
+        exc = fut.exception()
+        if exc is None:
+            return fut.result()
+        # The worker died (a crashing decoder): an error row, not a lost batch.
+        return failed(self._owner[fut], f"worker process failed: {type(exc).__name__}: {exc}")
 
     def __next__(self) -> list[VideoResult]:
-        return next(self._results)
+        while not self._ready:
+            if not self._pending:
+                self._pool.shutdown()
+                self.close()
+                raise StopIteration
+            done, _ = wait(self._pending, timeout=0.2, return_when=FIRST_COMPLETED)
+            _drain(self._q, self._progress)
+            for fut in sorted(done, key=lambda f: self._owner[f].name):
+                self._ready.append(self._result(fut))
+                self._pending.discard(fut)
+        return self._ready.pop(0)
+
+    def finish_running(self) -> Iterator[list[VideoResult]]:
+        """Cancel the queued videos; yield those already running as they finish.
+
+        (Workers ignore SIGINT, so a video a worker has started is finished and
+        written whatever the parent does; reporting it keeps the reports and the
+        files on disk in agreement.)
+        """
+        for fut in list(self._pending):
+            if fut.cancel():
+                self._pending.discard(fut)
+        yield from self
+
+    def kill(self) -> None:
+        """Stop every worker now; their unfinished outputs stay temporary files."""
+        for proc in list(getattr(self._pool, "_processes", {}).values()):
+            with contextlib.suppress(OSError):
+                proc.kill()
+        self._pending.clear()
+        self.close()
 
     def close(self) -> None:
         self._pool.shutdown(wait=False, cancel_futures=True)
-        close = getattr(self._results, "close", None)
-        if close is not None:
-            close()
-
-
-def _collect(pool: ProcessPoolExecutor, owner: dict[Future[list[VideoResult]], VideoTask],
-             q: Any, progress: Progress | None) -> Results:
-    try:
-        pending = set(owner)
-        while pending:
-            done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
-            _drain(q, progress)
-            for fut in sorted(done, key=lambda f: owner[f].name):
-                exc = fut.exception()
-                if exc is None:
-                    yield fut.result()
-                else:  # the worker died (a crashing decoder): an error row, not a lost batch
-                    yield failed(owner[fut], f"worker process failed: {type(exc).__name__}: {exc}")
-    except BaseException:
-        # Workers ignore SIGINT; those mid-video finish it, queued videos never start.
-        pool.shutdown(wait=False, cancel_futures=True)
-        raise
-    finally:
-        if q is not None:
-            q.close()
-    pool.shutdown()
+        if self._q is not None:
+            self._q.close()
 
 
 @contextlib.contextmanager
@@ -248,7 +326,11 @@ def _client(distributed: Any, stack: contextlib.ExitStack, jobs: int, scheduler:
             n_workers=jobs, threads_per_worker=1, processes=True,
             dashboard_address=":0" if dashboard else None,
             silence_logs=logging.ERROR))  # not the workers' warnings on a Ctrl-C
-    return stack.enter_context(distributed.Client(cluster))
+    client = stack.enter_context(distributed.Client(cluster))
+    # Dask's workers watch their nanny, which lives in this process; the kernel's
+    # parent-death signal makes sure they go with it when it is killed.
+    client.run(die_with_parent)
+    return client
 
 
 def _dask_result(distributed: Any, fut: Any, task: VideoTask) -> list[VideoResult]:

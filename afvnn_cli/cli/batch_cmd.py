@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import os
 import shlex
+import stat
 import sys
 import time
-from collections.abc import Callable, Iterable, Iterator
-from contextlib import closing, contextmanager
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from contextlib import closing, contextmanager, suppress
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
@@ -47,7 +48,7 @@ from afvnn_cli.evaluation.render import (
     totals_lines,
     write_reports,
 )
-from afvnn_cli.executors import EXECUTORS, import_distributed, run_tasks
+from afvnn_cli.executors import EXECUTORS, finish_after_interrupt, import_distributed, run_tasks
 from afvnn_cli.labels import read_labels
 from afvnn_cli.models import build_models
 from afvnn_cli.outputs import check_clashes, output_dir, output_stems
@@ -241,7 +242,7 @@ def batch(ctx: click.Context, folder: str, labels_path: str, out_dir: str | None
     when a video failed or (with --baseline) a result regressed, 2 for usage,
     configuration or I/O errors, 130 when interrupted (--resume continues).
     """
-    started = time.perf_counter()
+    started, started_ns = time.perf_counter(), time.time_ns()
     build_models(model_names, tables)  # a table the model refuses fails here, not per video
     if executor != "dask" and (scheduler or dashboard):
         raise click.UsageError("--scheduler and --dashboard need --executor dask")
@@ -297,15 +298,22 @@ def batch(ctx: click.Context, folder: str, labels_path: str, out_dir: str | None
             for done in results.values():
                 warn_clipped(labels_path, by_name[done[0].name].truth, done[0])
                 on_video(done)
+
+            def record(result: list[VideoResult]) -> None:
+                results[result[0].name] = result
+                warn_clipped(labels_path, by_name[result[0].name].truth, result[0])
+                on_video(result)
+                if json_path:  # what completed so far, for --resume after a crash
+                    write_json(document(final=False), json_path)
+
             try:
                 for result in finished:
-                    results[result[0].name] = result
-                    warn_clipped(labels_path, by_name[result[0].name].truth, result[0])
-                    on_video(result)
-                    if json_path:  # what completed so far, for --resume after a crash
-                        write_json(document(final=False), json_path)
+                    record(result)
             except KeyboardInterrupt:
                 interrupted = True
+                finish_after_interrupt(finished, record)
+        if interrupted:
+            remove_unreported(tasks.values(), results, started_ns)
         doc = document(final=True, interrupted=interrupted)
         for warning in write_reports(doc, markdown_path, junit_path, json_path):
             click.echo(f"afvnn: warning: {warning}", err=True)
@@ -326,6 +334,26 @@ def _check_clashes(ctx: click.Context, runnable: list[Entry],
               **parameter_files(ctx)}  # not --json: --resume reads and rewrites it by design
     check_clashes({k: [f for f in v if f] for k, v in outputs.items()},
                   {k: [f for f in v if f] for k, v in inputs.items()})
+
+
+def remove_unreported(tasks: Iterable[VideoTask], results: Mapping[str, list[VideoResult]],
+                      since_ns: int) -> None:
+    """Delete the outputs this run wrote for videos the reports do not hold as done.
+
+    After an interruption a video cut short (``--jobs 1``), or killed by a second
+    Ctrl-C, may have written some of its files; the reports say it did not run,
+    so its files must not look finished. Only regular files written since the run
+    started (``since_ns``) are removed: an earlier run's outputs stay.
+    """
+    for task in tasks:
+        done = results.get(task.name)
+        if done is not None and all(r.done and not r.interrupted for r in done):
+            continue
+        for path in task.plan().written():
+            with suppress(OSError):
+                st = path.lstat()
+                if stat.S_ISREG(st.st_mode) and st.st_mtime_ns >= since_ns:
+                    path.unlink()
 
 
 def warn_clipped(labels_path: str, truth: list[tuple[int, int]] | None,
