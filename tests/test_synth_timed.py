@@ -14,6 +14,7 @@ from click.testing import CliRunner
 from afvnn_cli.cli.main import cli
 from afvnn_cli.labels import read_labels
 from afvnn_cli.synth import SCENARIOS, render
+from afvnn_cli.synth.mipmap import Mipmap, band
 from afvnn_cli.synth.spec import Clip
 from afvnn_cli.synth.suite import SUITES, Entry, suite
 from afvnn_cli.synth.timed import focal
@@ -205,3 +206,28 @@ def test_cli_suite_bad_input_exits_2_with_one_line(tmp_path: Path, args: list[st
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0]
     assert not (tmp_path / "o").exists()
+
+
+def test_mipmap_samples_the_tile_unblurred_at_zero_and_its_mean_far_off() -> None:
+    tile = np.random.default_rng(0).standard_normal((16, 16)).astype(np.float32)
+    mip = Mipmap(tile)
+    v, u = (a.astype(np.float32).ravel() for a in np.mgrid[0:16, 0:16])
+    sharp = mip.sample(u + 32, v - 16, mip.levels(np.zeros_like(u)))  # wraps around
+    np.testing.assert_allclose(sharp, tile.ravel(), atol=1e-5)
+    half = mip.sample(u + 0.5, v, mip.levels(np.zeros_like(u)))
+    np.testing.assert_allclose(half, (tile + np.roll(tile, -1, axis=1)).ravel() / 2, atol=1e-5)
+    flat = mip.sample(u, v, mip.levels(np.full_like(u, 1e6)))
+    assert np.abs(flat - tile.mean()).max() < 0.05 * tile.std()
+
+
+@pytest.mark.parametrize("z,width_z,expected", [
+    (1.0, 2.0, 1.0),     # inside a band
+    (3.0, 2.0, 0.5),     # across its end
+    (6.0, 2.0, 0.0),     # in the gap
+    (9.5, 3.0, 2 / 3),   # across the next band's start
+    (4.0, 900.0, 1 / 3),  # a footprint of many periods: the duty cycle
+])
+def test_band_is_the_share_of_the_footprint_inside_the_bands(z: float, width_z: float,
+                                                             expected: float) -> None:
+    got = band(np.float32([z]), np.float32([width_z]), 9.0, 3.0)
+    assert got[0] == pytest.approx(expected, abs=1e-4)

@@ -5,7 +5,9 @@ forward at ``speed`` and turns at ``yaw_rate``; the road (texture, dashed lane
 lines, solid edge lines), the pavements and two textured facades with dark
 posts every ``post_spacing`` at ``X = ±wall`` are laid in world coordinates, so the
 whole scene flows outward from the focus of expansion. Every ray is traced to
-the nearest surface (ground or facade; the sky above is flat).
+the nearest surface (ground or facade; the sky above is flat), and each sample
+is blurred over its footprint (:mod:`afvnn_cli.synth.mipmap`) so that the far
+street does not alias.
 
 An obstacle is the rear of a box (``object_size`` half-width, ``object_height``
 tall, a lighter window band) standing on the road ``x_offset`` aside and moving
@@ -28,6 +30,7 @@ import numpy as np
 
 from afvnn_cli.synth.base import Scene
 from afvnn_cli.synth.draw import finish, grid, noise_texture, paint, rect, shake_shifts, shifted
+from afvnn_cli.synth.mipmap import Mipmap, band, footprint
 from afvnn_cli.synth.spec import Clip, param
 from afvnn_cli.synth.timed import Jitter, Timing, contact_time, focal, image_size, timed_regions
 
@@ -115,8 +118,8 @@ class _Tracer:
 
     def __init__(self, p: Street, clip: Clip, rng: np.random.Generator) -> None:
         self.p, self.clip = p, clip
-        self.ground_tex = noise_texture(rng, _TILE, _TILE, _TILE / 4)
-        self.facade_tex = noise_texture(rng, _TILE, _TILE, _TILE / 4)
+        self.ground_tex = Mipmap(noise_texture(rng, _TILE, _TILE, _TILE / 4))
+        self.facade_tex = Mipmap(noise_texture(rng, _TILE, _TILE, _TILE / 4))
         w, h = clip.width * _SUPER, clip.height * _SUPER
         xx, yy = grid(w, h)
         self.f = np.float32(focal(p.fov, clip))
@@ -126,7 +129,11 @@ class _Tracer:
         self._yaw: float | None = None
 
     def _trace(self, yaw: float) -> None:
-        """Where each ray meets the street with the camera turned by ``yaw`` (cached)."""
+        """Where each ray meets the street with the camera turned by ``yaw`` (cached).
+
+        Per surface, its samples' flat indices and, as 1-D arrays over them, their
+        world coordinates (metres, camera at Z = 0), haze, and footprint.
+        """
         if yaw == self._yaw:
             return
         p = self.p
@@ -136,44 +143,60 @@ class _Tracer:
             s_ground = np.where(dy < 0, np.float32(p.cam_height) / -dy, np.float32(_FAR))
             s_wall = np.where(dx != 0, np.float32(p.wall) / np.abs(dx), np.float32(_FAR))
         height = p.cam_height + s_wall * dy
-        self.on_wall = (s_wall < s_ground) & (height <= p.wall_height)
-        self.on_ground = (s_ground <= s_wall) & (s_ground < _FAR)
+        on_wall = (s_wall < s_ground) & (height <= p.wall_height)
+        on_ground = (s_ground <= s_wall) & (s_ground < _FAR)
         reach = np.hypot(dx, dz)
-        # Texture fades with distance, so that it does not alias at the horizon.
-        self.fade_g = np.exp(-s_ground * reach / np.float32(p.haze)).astype(np.float32)
-        self.fade_w = np.exp(-s_wall * reach / np.float32(p.haze)).astype(np.float32)
-        # Ground point (X, Z) and facade point (Z, height) in metres, camera at Z = 0;
-        # the right facade is offset in its tile so the two sides do not mirror.
-        self.gx = np.where(self.on_ground, s_ground * dx, 0).astype(np.float32)
-        self.gz = np.where(self.on_ground, s_ground * dz, 0).astype(np.float32)
-        self.wz = (np.where(self.on_wall, s_wall * dz, 0)
-                   + np.where(dx > 0, np.float32(0.37 * p.texture_tile), 0)).astype(np.float32)
-        self.wy = np.where(self.on_wall, height, 0).astype(np.float32)
-        self.ax = np.abs(self.gx)
-        self.lane = np.abs(self.ax - p.lane_half) < 0.075
-        self.edge = np.abs(self.ax - p.road_half) < 0.1
-        self.pavement = self.ax > p.road_half + 0.1
+        texels = np.float32(_TILE / p.texture_tile)
+        # Ground point (X, Z); facade point (Z, height), the right facade offset in
+        # its tile so that the two sides do not mirror each other.
+        gx = np.where(on_ground, s_ground * dx, 0).astype(np.float32)
+        gz = np.where(on_ground, s_ground * dz, 0).astype(np.float32)
+        wz = (np.where(on_wall, s_wall * dz, 0)
+              + np.where(dx > 0, np.float32(0.37 * p.texture_tile), 0)).astype(np.float32)
+        wy = np.where(on_wall, height, 0).astype(np.float32)
+        along_g, along_w = footprint(gz), footprint(wz)
+        blur_g = 0.3 * texels * np.maximum(footprint(gx), along_g)
+        blur_w = 0.3 * texels * np.maximum(footprint(wy), along_w)
+        self.ground = np.flatnonzero(on_ground)
+        self.wall = np.flatnonzero(on_wall)
+        g, w = self.ground, self.wall
+        self.gu, self.gz = gx.flat[g] * texels, gz.flat[g]
+        self.wz, self.wv = wz.flat[w], wy.flat[w] * texels
+        self.along_g, self.along_w = along_g.flat[g], along_w.flat[w]
+        # Texture fades with distance (haze); far off the pyramid blurs it anyway.
+        self.fade_g = np.exp(-s_ground.flat[g] * reach.flat[g] / np.float32(p.haze))
+        self.fade_w = np.exp(-s_wall.flat[w] * reach.flat[w] / np.float32(p.haze))
+        self.mip_g = self.ground_tex.levels(blur_g.flat[g])
+        self.mip_w = self.facade_tex.levels(blur_w.flat[w])
+        ax = np.abs(gx.flat[g])
+        self.lane = np.flatnonzero(np.abs(ax - p.lane_half) < 0.075)
+        self.edge = np.flatnonzero(np.abs(ax - p.road_half) < 0.1)
+        self.pavement = np.flatnonzero(ax > p.road_half + 0.1)
         self._yaw = yaw
 
     def image(self, z_cam: float, yaw: float) -> np.ndarray:
         """The street (float32, clip size) from a camera at ``z_cam`` turned by ``yaw`` rad."""
         self._trace(yaw)
         p = self.p
-        scale = np.float32(_TILE / p.texture_tile)
-        gz = self.gz + np.float32(z_cam)
-        tex = cv2.remap(self.ground_tex, self.gx * scale, gz * scale, cv2.INTER_LINEAR,
-                        borderMode=cv2.BORDER_WRAP)
+        texels = np.float32(_TILE / p.texture_tile)
+        z = np.float32(z_cam)
+        tex = self.ground_tex.sample(self.gu, (self.gz + z) * texels, self.mip_g)
         road = np.float32(p.ground_level) + np.float32(p.ground_contrast) * self.fade_g * tex
-        marked = self.edge | (self.lane & (np.mod(gz, np.float32(9)) < 3))
-        road[marked] = p.marking_level
+        # Dashes 3 m of every 9 m and posts 0.6 m wide, box-filtered along the street.
+        lane = self.lane
+        dash = band(self.gz[lane] + z, self.along_g[lane], 9.0, 3.0)
+        road[lane] += dash * (np.float32(p.marking_level) - road[lane])
+        road[self.edge] = p.marking_level
         road[self.pavement] = p.pavement_level
-        wz = self.wz + np.float32(z_cam)
-        tex = cv2.remap(self.facade_tex, wz * scale, self.wy * scale, cv2.INTER_LINEAR,
-                        borderMode=cv2.BORDER_WRAP)
+        wz = self.wz + z
+        tex = self.facade_tex.sample(wz * texels, self.wv, self.mip_w)
         facade = np.float32(p.facade_level) + np.float32(p.facade_contrast) * self.fade_w * tex
-        facade[np.mod(wz, np.float32(p.post_spacing)) < 0.6] = p.post_level
-        image = np.where(self.on_ground, road,
-                         np.where(self.on_wall, facade, np.float32(p.sky_level)))
+        post = band(wz, self.along_w, p.post_spacing, 0.6)
+        facade += post * (np.float32(p.post_level) - facade)
+        image = np.full((self.clip.height * _SUPER, self.clip.width * _SUPER), p.sky_level,
+                        np.float32)
+        image.flat[self.ground] = road
+        image.flat[self.wall] = facade
         return cv2.resize(image, (self.clip.width, self.clip.height),
                           interpolation=cv2.INTER_AREA)
 
