@@ -31,7 +31,7 @@ import numpy as np
 
 from afvnn_cli.atomic import AtomicFile
 from afvnn_cli.errors import OutputError
-from afvnn_cli.video import VideoSource, describe_source
+from afvnn_cli.video import VideoSource, describe_source, frame_time
 
 #: Bumped when an entry's layout or the decoding changes; older entries are then ignored.
 FORMAT = 1
@@ -64,7 +64,7 @@ class ClipFrames:
 
     def time_of(self, index: int) -> float:
         """Seconds of frame ``index`` (the index itself when the clip has no fps)."""
-        return index / self.fps if self.fps else float(index)
+        return frame_time(index, self.fps)
 
 
 def default_cache_dir() -> Path:

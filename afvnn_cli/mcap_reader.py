@@ -70,6 +70,7 @@ def _decode_metadata(raw: dict[str, str]) -> dict[str, Any]:
     meta["source_frame_count"] = optional(raw.get("source_frame_count", ""), int)
     for key in ("width", "height", "frames"):
         meta[key] = int(raw[key])
+    meta["dropped_frames"] = int(raw.get("dropped_frames") or 0)  # absent before issue 18
     meta["columns"] = json.loads(raw["columns"])
     meta["debug_columns"] = json.loads(raw["debug_columns"])
     meta["partial"] = raw["partial"] == "true"
@@ -87,7 +88,8 @@ def read_mcap_metadata(path: str | os.PathLike[str]) -> dict[str, Any]:
         ``source`` (str), ``fps`` (float or None), ``width``, ``height`` (source
         size), ``frames`` (messages written), ``source_frame_count`` (int or None),
         ``model``, ``version``, ``columns``, ``debug_columns`` (lists), ``partial``
-        (bool) and ``params`` (``{key: value}``).
+        (bool), ``dropped_frames`` (int: frames of a live source the models had to
+        drop) and ``params`` (``{key: value}``).
 
     Raises
     ------

@@ -10,19 +10,19 @@ from __future__ import annotations
 import functools
 import os
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 
-from afvnn_cli.errors import OutputError, ParamError, VideoTruncatedError
+from afvnn_cli.errors import OutputError, ParamError, VideoError, VideoTruncatedError
 from afvnn_cli.interrupt import between_frames
 from afvnn_cli.models import PRIMARY, Model, make_model
 from afvnn_cli.params import Params, ParamTable
 from afvnn_cli.regions import regions_from_flags
 from afvnn_cli.version import __version__
-from afvnn_cli.video import Frame, VideoSource, prefetch
+from afvnn_cli.video import Frame, LiveFeed, VideoSource, frame_time, gray, prefetch, resize
 from afvnn_cli.writers.base import RunInfo, Sink
 
 if TYPE_CHECKING:
@@ -34,6 +34,9 @@ Progress = Callable[[int, "int | None"], None]
 
 #: Gray image bytes a decode-ahead reader hands over at once (see video.prefetch).
 _HAND_OVER_BYTES = 2 << 20
+#: Frames of a live source that may wait for the models; more push out the oldest.
+LIVE_DEPTH = 2
+T = TypeVar("T")
 
 
 @dataclass
@@ -54,6 +57,10 @@ class RunResult:
     interrupted: bool = False
     error: str | None = None
     regions: list[tuple[int, int]] = field(default_factory=list)
+    #: Live sources (:func:`run_live`): frames dropped unprocessed because the models
+    #: fell behind, and frames that waited for them.
+    dropped: int = 0
+    queued: int = 0
 
     @property
     def frames(self) -> int:
@@ -98,6 +105,7 @@ def run_frames_multi(
     models: Sequence[Any],
     sinks_per_model: Sequence[Sequence[Sink]],
     progress: Progress | None = None,
+    feed: LiveFeed | None = None,
 ) -> list[RunResult]:
     """Drive every model with the same ``frames``; model ``i`` feeds ``sinks_per_model[i]``.
 
@@ -106,7 +114,9 @@ def run_frames_multi(
     of each result is the wall-clock time of the shared pass over the frames
     (decoding, models, per-frame writes), without opening and finishing the
     outputs: a plot renders when it closes, in about half a second whatever the
-    video's length, and would make a short clip look slow.
+    video's length, and would make a short clip look slow. ``feed``, the live feed
+    the frames come from, gives the counts of dropped and queued frames; the
+    dropped count goes to the sinks as ``info.extra["dropped_frames"]``.
     """
     keys = [(*info.columns, *info.debug_columns) for info in infos]
     # One tuple per frame, in ``keys`` order; the table is built once at the end.
@@ -147,6 +157,10 @@ def run_frames_multi(
             error = str(exc)
         seconds = time.perf_counter() - start
         partial = interrupted or error is not None
+        dropped, queued = (feed.dropped, feed.queued) if feed is not None else (0, 0)
+        if feed is not None:
+            for info in infos:
+                info.extra["dropped_frames"] = dropped
         for sink in (s for mine in opened for s in mine):
             sink.close(partial=partial)
     except BaseException as exc:
@@ -169,6 +183,8 @@ def run_frames_multi(
             interrupted=interrupted,
             error=error,
             regions=regions_from_flags(flags) if flags is not None else [],
+            dropped=dropped,
+            queued=queued,
         ))
     return results
 
@@ -202,7 +218,8 @@ def run_models(
     size (``width``, ``height`` of their tables). ``decode_threads`` caps the
     video decoder's threads (:class:`~afvnn_cli.video.VideoSource`);
     ``decode_ahead`` decodes on a reader thread while the models run (off: all on
-    the caller's thread, for a worker that has one core).
+    the caller's thread, for a worker that has one core). A camera or a stream
+    runs as :func:`run_live`.
 
     Raises
     ------
@@ -211,6 +228,9 @@ def run_models(
     """
     sinks_per_model = _sinks(models, sinks_per_model)
     video = VideoSource(source, frame_size(models), decode_threads)
+    if video.is_live:
+        return run_live(video.images(), models, sinks_per_model, progress, fps=video.fps,
+                        name=video.name)
     infos = _infos(video.name, video.fps, video.input_width, video.input_height,
                    video.frame_count, models)
     # Decode on a reader thread, overlapping the models; closing joins it. The reader
@@ -228,6 +248,47 @@ def run_models(
     finally:
         it.close()
         images.close()
+
+
+def run_live(
+    images: Iterable[np.ndarray],
+    models: Sequence[Model],
+    sinks_per_model: Sequence[Sequence[Sink]] | None = None,
+    progress: Progress | None = None,
+    *,
+    fps: float | None = None,
+    name: str = "live",
+    depth: int = LIVE_DEPTH,
+) -> list[RunResult]:
+    """Run models over a live source's images, never falling behind it.
+
+    The images (gray or BGR, any size; a camera's ``VideoSource.images()``) are read
+    on a :class:`~afvnn_cli.video.LiveFeed` thread as they come. When the models
+    cannot keep up, at most ``depth`` frames wait and the oldest waiting ones are
+    dropped: each result counts them (``dropped``), and so does the MCAP metadata.
+    Frame numbers and times stay the source's, with gaps where frames were dropped.
+
+    Raises
+    ------
+    VideoError
+        The source delivers no frame at all.
+    """
+    size = frame_size(models)
+    sinks_per_model = _sinks(models, sinks_per_model)
+    feed = LiveFeed(map(gray, images), depth)
+    stream = iter(feed)
+    try:
+        # The first frame, before any output is opened: its size is the source's.
+        first = next(stream, None)
+        if first is None:
+            raise VideoError(f"no frames could be read from {name}")
+        height, width = first[1].shape[:2]
+        infos = _infos(name, fps, width, height, None, models)
+        frames = (Frame(index, frame_time(index, fps), resize(image, size))
+                  for index, image in _chain(first, stream))
+        return run_frames_multi(frames, infos, models, sinks_per_model, progress, feed)
+    finally:
+        stream.close()
 
 
 def run_clip(
@@ -252,7 +313,7 @@ def run_clip(
                          f"{size[0]}x{size[1]}")
     infos = _infos(clip.name, clip.fps, clip.input_width, clip.input_height,
                    clip.frame_count, models)
-    frames = (Frame(i, clip.time_of(i), image) for i, image in enumerate(clip.frames))
+    frames = (Frame(i, frame_time(i, clip.fps), image) for i, image in enumerate(clip.frames))
     return run_frames_multi(frames, infos, models, _sinks(models, sinks_per_model), progress)
 
 
@@ -302,7 +363,7 @@ def _infos(name: str, fps: float | None, width: int, height: int, frame_count: i
     ]
 
 
-def _chain(first: Frame, rest: Iterable[Frame]) -> Iterable[Frame]:
+def _chain(first: T, rest: Iterable[T]) -> Iterator[T]:
     yield first
     yield from rest
 
@@ -324,4 +385,4 @@ def detect(source: str | int | os.PathLike[str], params: Params | None = None) -
 def frames_from_arrays(images: Iterable[np.ndarray], fps: float | None = None) -> Iterable[Frame]:
     """Wrap in-memory gray frames (already at model size) as :class:`Frame` objects."""
     for i, img in enumerate(images):
-        yield Frame(i, i / fps if fps else float(i), img)
+        yield Frame(i, frame_time(i, fps), img)

@@ -6,6 +6,7 @@ This module knows nothing of the model. A :class:`VideoSource` yields one
 
 from __future__ import annotations
 
+import collections
 import math
 import os
 import queue
@@ -56,6 +57,11 @@ def resize(image: np.ndarray, size: tuple[int, int]) -> np.ndarray:
         # INTER_AREA averages when shrinking; when enlarging it equals bilinear.
         image = cv2.resize(image, size, interpolation=cv2.INTER_AREA)
     return np.ascontiguousarray(image)
+
+
+def frame_time(index: int, fps: float | None) -> float:
+    """Seconds of frame ``index`` at ``fps``; the index itself when the source states none."""
+    return index / fps if fps else float(index)
 
 
 def _parse_source(source: str | int | os.PathLike[str]) -> str | int:
@@ -134,7 +140,7 @@ class VideoSource:
         return cv2.VideoCapture(self.source)
 
     def time_of(self, index: int) -> float:
-        return index / self.fps if self.fps else float(index)
+        return frame_time(index, self.fps)
 
     def __iter__(self) -> Iterator[Frame]:
         """Yield frames in decode order: :meth:`frames` of :meth:`images`.
@@ -177,6 +183,11 @@ class VideoSource:
                 "(file truncated or corrupt); the frames before it were processed"
             )
 
+    @property
+    def is_live(self) -> bool:
+        """A camera or a stream: it delivers frames at its own pace, read or not."""
+        return not self._is_file
+
     def frames(self, images: Iterable[np.ndarray]) -> Generator[Frame, None, None]:
         """Number, time and resize the gray images of :meth:`images` (perhaps read ahead).
 
@@ -184,7 +195,11 @@ class VideoSource:
         gray while the resize runs on the consumer's thread, beside the model: the
         work then splits more evenly over two cores (docs/performance.md).
         """
-        for index, image in enumerate(images):
+        return self.numbered(enumerate(images))
+
+    def numbered(self, images: Iterable[tuple[int, np.ndarray]]) -> Generator[Frame, None, None]:
+        """As :meth:`frames`, for images that carry their frame number (a :class:`LiveFeed`)."""
+        for index, image in images:
             yield Frame(index, self.time_of(index), resize(image, self.size))
 
     def close(self) -> None:
@@ -275,3 +290,83 @@ def prefetch(items: Iterable[T], depth: int = 4, batch: int = 1) -> Generator[T,
     finally:
         stop.set()
         reader.join()
+
+
+class LiveFeed:
+    """A live source's images on a reader thread; the oldest dropped when the caller lags.
+
+    A camera delivers frames at its own rate whether or not they are taken. Queued
+    without bound, every decision would come later than the one before; so the
+    reader keeps at most ``depth`` images waiting, and an image arriving at a full
+    queue pushes out the oldest one, counted in :attr:`dropped`. Iterating yields
+    ``(index, image)``: the frame number as delivered (gaps where frames were
+    dropped), so that ``time_s`` stays the source's time. Errors of ``images`` are
+    re-raised after the images before them, and the reader thread is joined when
+    the iteration ends, as for :func:`prefetch`.
+
+    Attributes
+    ----------
+    delivered
+        Images the source delivered.
+    dropped
+        Images pushed out unprocessed because ``depth`` were already waiting.
+    queued
+        Images that arrived while the caller was busy, so waited before being taken.
+    """
+
+    def __init__(self, images: Iterable[np.ndarray], depth: int = 2):
+        if depth < 1:
+            raise ValueError(f"live feed depth must be >= 1, got {depth}")
+        self._images, self._depth = images, depth
+        self.delivered = self.dropped = self.queued = 0
+
+    def __iter__(self) -> Generator[tuple[int, np.ndarray], None, None]:
+        waiting: collections.deque[tuple[int, np.ndarray]] = collections.deque()
+        ready = threading.Condition()
+        stop = threading.Event()
+        state: dict[str, object] = {"done": False, "error": None, "idle": False}
+
+        def read() -> None:
+            source = iter(self._images)
+            try:
+                for index, image in enumerate(source):
+                    if stop.is_set():
+                        return
+                    with ready:
+                        self.delivered += 1
+                        if len(waiting) >= self._depth:
+                            waiting.popleft()
+                            self.dropped += 1
+                        if waiting or not state["idle"]:
+                            self.queued += 1
+                        waiting.append((index, image))
+                        ready.notify()
+            except BaseException as exc:  # handed to the consumer, re-raised there
+                state["error"] = exc
+            finally:
+                close = getattr(source, "close", None)
+                if close is not None:
+                    close()
+                with ready:
+                    state["done"] = True
+                    ready.notify()
+
+        reader = threading.Thread(target=read, name="afvnn-live", daemon=True)
+        reader.start()
+        try:
+            while True:
+                with ready:
+                    state["idle"] = True
+                    while not waiting and not state["done"]:
+                        ready.wait(_POLL_S)
+                    state["idle"] = False
+                    item = waiting.popleft() if waiting else None
+                if item is None:
+                    if state["error"] is not None:
+                        raise state["error"]  # type: ignore[misc]
+                    return
+                yield item
+        finally:
+            stop.set()
+            reader.join()
+

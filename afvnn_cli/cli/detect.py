@@ -140,6 +140,13 @@ def detect(source: str, model_names: list[str], tables: dict[str, Any], csv_path
             print_summary(result)
         if written:
             console.print("wrote " + ", ".join(str(p) for p in written))
+    if results[0].dropped:
+        # Even with --quiet: the outputs have gaps, and nothing else says so.
+        r = results[0]
+        click.echo(f"afvnn: warning: dropped {r.dropped} of {r.frames + r.dropped} frames of "
+                   f"{r.info.source}: the models could not keep up, so the oldest waiting "
+                   "frames were skipped (their frame numbers are missing from the outputs)",
+                   err=True)
     result = results[0]
     if truth and result.frames > 0 and labels_file:
         for line in clip_warnings(labels_file, describe_source(source), truth, result.frames):

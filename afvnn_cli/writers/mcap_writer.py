@@ -18,7 +18,9 @@ nanoseconds (``log_time = publish_time = round(time_s * 1e9)``):
 
 A metadata record named ``afvnn`` holds the run: source name, fps, size, frame
 counts, model, version, columns, each effective parameter as a JSON string under
-``param.<key>``, and ``partial`` (``"true"`` when the run stopped early).
+``param.<key>``, ``partial`` (``"true"`` when the run stopped early) and
+``dropped_frames`` (frames of a live source dropped because the models fell
+behind; ``"0"`` for a file).
 
 Schemas follow Foxglove's JSON Schema dialect: every field has ONE type name
 (``number``, ``integer``, ``boolean``, ``string``, or a nested ``object``).
@@ -190,6 +192,7 @@ def run_metadata(info: RunInfo, frames: int, partial: bool) -> dict[str, str]:
         "columns": json.dumps(list(info.columns)),
         "debug_columns": json.dumps(list(info.debug_columns)),
         "partial": "true" if partial else "false",
+        "dropped_frames": str(info.extra.get("dropped_frames", 0)),
     }
     for key, value in info.params.items():
         meta[f"param.{key}"] = json.dumps(value)
