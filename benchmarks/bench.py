@@ -15,7 +15,15 @@ so that load from other processes hits them alike):
 4. ``afvnn batch`` over 8 videos, ``--jobs 1`` against ``--jobs 2``;
 5. peak RSS of a detect run on a short and a 10x longer video;
 6. the batched core, B = 16 streams, against one stream, per precision, in CPU time
-   with OpenCV on one thread.
+   with OpenCV on one thread;
+7. ``afvnn detect`` in-process on a 3,000-frame 128x128 video (no output, CSV, MCAP)
+   against the core alone on its frames;
+8. ``afvnn,lgmd`` against ``afvnn``: cores, and runs on the 128x128 and 640x480 videos;
+9. a live camera (a thread delivering 640x480 frames at 30 fps): delivery -> decision
+   latency p50 / p99 / max, frames dropped and queued, for afvnn and afvnn,lgmd;
+10. one AFVNN evaluation of the real clips from the frame cache, in CPU time.
+
+The CLI runs as ``sys.executable -m afvnn_cli``, so no ``afvnn`` on PATH is needed.
 """
 
 from __future__ import annotations
@@ -37,17 +45,29 @@ from typing import Any
 import cv2
 import numpy as np
 
-from afvnn_cli.labels import write_labels
+from afvnn_cli.batch import find_videos
+from afvnn_cli.evaluation.metrics import score_video
+from afvnn_cli.frame_cache import load_frames
+from afvnn_cli.labels import read_labels, write_labels
 from afvnn_cli.models import make_model
 from afvnn_cli.models.afvnn import AFVNNModel
+from afvnn_cli.models.lgmd_params import LgmdParams
 from afvnn_cli.params import Params
-from afvnn_cli.pipeline import run, run_models
+from afvnn_cli.pipeline import run, run_clip, run_live, run_models
 from afvnn_cli.synth import render
+from afvnn_cli.video import VideoSource
 from afvnn_cli.writers.csv_writer import CSVWriter
+from afvnn_cli.writers.mcap_writer import MCAPWriter
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from lgmd_oracle import OracleLgmdModel
+
+from benchmarks.camera import paced
 from benchmarks.reference import ReferenceModel, compare
 
+#: The CLI, run by this interpreter: no need for ``afvnn`` on PATH (an unactivated venv).
+AFVNN = (sys.executable, "-m", "afvnn_cli")
 SIDE = 128
 VIDEO_SIZE = (640, 480)
 BATCH_SCENARIOS = ("looming", "ground-approach", "car-approach", "looming-bright",
@@ -101,6 +121,126 @@ def _feed(name: str, stacks: list[np.ndarray], batch: int = 1,
     return go
 
 
+def _feed_oracle(stacks: list[np.ndarray]) -> Callable[[], None]:
+    def go() -> None:
+        model = OracleLgmdModel(LgmdParams(precision="float64"))
+        for stack in stacks:
+            model.step(stack)
+    return go
+
+
+def two_models(frames: list[np.ndarray], small: Path, big: Path, repeats: int
+               ) -> dict[str, float]:
+    """``afvnn,lgmd`` against ``afvnn``: the cores on frames in memory, and whole runs.
+
+    A run is ``run_models`` with a CSV sink per model, as ``afvnn detect --csv``
+    does, on the 3,000-frame 128x128 video and on the 640x480 one.
+    """
+    stacks = [f[None] for f in frames]
+
+    def core(names: tuple[str, ...]) -> Callable[[], None]:
+        def go() -> None:
+            models = [make_model(n) for n in names]
+            for stack in stacks:
+                for model in models:
+                    model.step(stack)
+        return go
+
+    def whole(video: Path, names: tuple[str, ...]) -> Callable[[], None]:
+        def go() -> None:
+            run_models(video, [make_model(n) for n in names],
+                       [[CSVWriter(video.with_suffix(f".{n}.csv"))] for n in names])
+        return go
+
+    one, two = ("afvnn",), ("afvnn", "lgmd")
+    t = interleaved({"core afvnn": core(one), "core afvnn,lgmd": core(two),
+                     "128 afvnn": whole(small, one), "128 afvnn,lgmd": whole(small, two),
+                     "640 afvnn": whole(big, one), "640 afvnn,lgmd": whole(big, two)}, repeats)
+    return {"core": t["core afvnn,lgmd"] / t["core afvnn"],
+            "run_128": t["128 afvnn,lgmd"] / t["128 afvnn"],
+            "run_640": t["640 afvnn,lgmd"] / t["640 afvnn"]}
+
+
+def small_video(video: Path, tmp: Path, repeats: int) -> dict[str, float]:
+    """End to end on a 128x128 video against the core alone on its frames, side by side.
+
+    Every variant is ``pipeline.run_models`` as ``afvnn detect`` calls it (decode
+    ahead): no output, a CSV, an MCAP; "core" steps the model over the decoded
+    frames in memory.
+    """
+    with VideoSource(video) as source:
+        stacks = [frame.gray[None] for frame in source]
+
+    def run_with(*sinks: Callable[[], Any]) -> Callable[[], None]:
+        return lambda: run_models(video, [make_model("afvnn")], [[s() for s in sinks]])
+
+    t = interleaved({"core": _feed("afvnn", stacks),
+                     "detect": run_with(),
+                     "detect --csv": run_with(lambda: CSVWriter(tmp / "s.csv")),
+                     "detect --mcap": run_with(lambda: MCAPWriter(tmp / "s.mcap")),
+                     "decode only": lambda: decode_only(video)}, repeats)
+    n = len(stacks)
+    out: dict[str, float] = {"frames": n}
+    for key, seconds in t.items():
+        out[f"{key} fps"] = n / seconds
+        out[f"{key} / core"] = t["core"] / seconds
+    return out
+
+
+def live_latency(frames: int, names: tuple[str, ...], fps: float = 30.0) -> dict[str, float]:
+    """A camera thread delivering 640x480 BGR frames at ``fps``; delivery -> decision.
+
+    The camera (benchmarks/camera.py) stamps each frame as it hands it over; a
+    sink after the last model's stamps it when its record arrives, i.e. when
+    every model's decision for that frame has reached the sinks.
+    """
+    looped, _ = render("ground-approach", size=VIDEO_SIZE, frames=150, seed=0)
+    bgr = [cv2.cvtColor(f, cv2.COLOR_GRAY2BGR) for f in looped]
+    delivered: dict[int, float] = {}
+    decided: dict[int, float] = {}
+
+    class Stamp:
+        def open(self, info: Any) -> None: ...
+        def write(self, record: dict[str, Any], frame: Any = None) -> None:
+            decided[record["frame"]] = time.perf_counter()
+        def close(self, partial: bool = False) -> None: ...
+        def abort(self) -> None: ...
+
+    camera = paced((bgr[i % len(bgr)] for i in range(frames)), fps, delivered)
+    models = [make_model(n) for n in names]
+    sinks: list[list[Any]] = [[] for _ in names]
+    sinks[-1].append(Stamp())
+    result = run_live(camera, models, sinks, fps=fps, name="camera")[0]
+    ms = np.array([decided[i] - delivered[i] for i in decided]) * 1000
+    return {"frames": frames, "processed": result.frames, "dropped": result.dropped,
+            "queued": result.queued, "p50_ms": float(np.percentile(ms, 50)),
+            "p99_ms": float(np.percentile(ms, 99)), "max_ms": float(ms.max()),
+            "interval_ms": 1000 / fps}
+
+
+def cache_evaluation(real: Path, repeats: int) -> dict[str, float] | None:
+    """One AFVNN evaluation of the real clips from the frame cache, in CPU time."""
+    if not (real / "labels.csv").exists():
+        return None
+    labels = read_labels(real / "labels.csv")
+    videos = find_videos(real)
+    with tempfile.TemporaryDirectory(prefix="afvnn-frames-") as cache:
+        start = time.process_time()
+        clips = {v.name: load_frames(v, cache_dir=cache) for v in videos}
+        decode = time.process_time() - start
+
+        def evaluate() -> None:
+            for video in videos:
+                clip = load_frames(video, cache_dir=cache)
+                result, = run_clip(clip, [make_model("afvnn")])
+                if video.name in labels:
+                    score_video(labels[video.name], result.regions, result.frames, clip.fps)
+
+        cpu = interleaved({"evaluate": evaluate}, repeats, time.process_time)["evaluate"]
+    return {"clips": len(clips), "frames": sum(len(c.frames) for c in clips.values()),
+            "decode_and_fill_cpu_s": decode, "evaluation_cpu_s": cpu}
+
+
 def random_frames(n: int, seed: int = 0) -> list[np.ndarray]:
     rng = np.random.default_rng(seed)
     return list(rng.integers(0, 256, (n, SIDE, SIDE), dtype=np.uint8))
@@ -119,9 +259,12 @@ def core_fps(n: int, repeats: int) -> dict[str, float]:
     inputs = {"random": random_frames(n), "looming": looming(n)}
     variants = {}
     for label, model, params in (("afvnn", "afvnn", None), ("afvnn float64", "afvnn", F64),
-                                 ("lgmd", "lgmd", None)):
+                                 ("lgmd", "lgmd", None),
+                                 ("lgmd float64", "lgmd", LgmdParams(precision="float64"))):
         for kind, frames in inputs.items():
             variants[f"{label}/{kind}"] = _feed(model, [f[None] for f in frames], params=params)
+    for kind, frames in inputs.items():  # the LGMD this round replaced (tests/lgmd_oracle.py)
+        variants[f"lgmd before (round 3)/{kind}"] = _feed_oracle([f[None] for f in frames])
     wall = interleaved(variants, repeats)
     cpu = interleaved(variants, repeats, time.process_time)
     return {**{key: n / t for key, t in wall.items()},
@@ -210,7 +353,7 @@ def pipeline_ratio(video: Path, tmp: Path, repeats: int) -> dict[str, float]:
         run_models(video, [make_model("afvnn", None)], [[CSVWriter(csv)]], decode_ahead=False)
 
     def cli() -> None:
-        subprocess.run(["afvnn", "detect", str(video), "--csv", str(tmp / "cli.csv"), "-q"],
+        subprocess.run([*AFVNN, "detect", str(video), "--csv", str(tmp / "cli.csv"), "-q"],
                        check=True, capture_output=True)
 
     def cli_startup() -> None:
@@ -247,7 +390,7 @@ def batch_scaling(tmp: Path, frames: int, repeats: int) -> dict[str, float]:
     def jobs(n: int) -> Callable[[], None]:
         def go() -> None:
             before = _children_cpu()
-            subprocess.run(["afvnn", "batch", str(folder), "--labels",
+            subprocess.run([*AFVNN, "batch", str(folder), "--labels",
                             str(folder / "labels.csv"), "--jobs", str(n)],
                            check=True, capture_output=True)
             cpu[f"jobs{n}"].append(_children_cpu() - before)
@@ -319,6 +462,25 @@ def markdown(res: dict[str, Any]) -> str:
           f"(wall clock {bc[label]['wall_clock_ratio']:.2f}x) |"
           for label in ("float32", "float64")),
     ]
+    sv, two = res["small_video"], res["two_models"]
+    rows += [
+        f"| `afvnn detect` in-process on {sv['frames']} frames 128x128: core alone / detect / "
+        f"--csv / --mcap / decode only | {sv['core fps']:,.0f} / {sv['detect fps']:,.0f} / "
+        f"{sv['detect --csv fps']:,.0f} / {sv['detect --mcap fps']:,.0f} / "
+        f"{sv['decode only fps']:,.0f} f/s: detect **{sv['detect / core']:.2f}x** core "
+        f"(--csv {sv['detect --csv / core']:.2f}x, --mcap {sv['detect --mcap / core']:.2f}x) |",
+        f"| `afvnn,lgmd` / `afvnn`: cores, run on 128x128, run on 640x480 | "
+        f"{two['core']:.2f}x, **{two['run_128']:.2f}x**, **{two['run_640']:.2f}x** |",
+        *(f"| live camera, {lv['frames']} frames 640x480 at 30 fps, `--model {name}` | "
+          f"delivery -> decision p50 {lv['p50_ms']:.1f} ms, **p99 {lv['p99_ms']:.1f} ms**, max "
+          f"{lv['max_ms']:.1f} ms; {lv['dropped']} dropped, {lv['queued']} queued |"
+          for name, lv in res["live"].items()),
+    ]
+    if res["cache"] is not None:
+        ch = res["cache"]
+        rows.append(f"| frame cache, {ch['clips']} real clips ({ch['frames']} frames): decode and "
+                    "fill / one AFVNN evaluation from the cache | "
+                    f"{ch['decode_and_fill_cpu_s']:.2f} / **{ch['evaluation_cpu_s']:.2f} CPU s** |")
     return "\n".join([
         f"Machine: {m['cores']} cores, {m['cpu']}, Python {m['python']}, NumPy {m['numpy']}, "
         f"OpenCV {m['opencv']}; load average at start {m['load_average_at_start'][0]:.1f}.",
@@ -333,6 +495,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--json", type=Path, help="also write the figures here")
     ap.add_argument("--quick", action="store_true", help="fewer frames and repeats")
+    ap.add_argument("--real", type=Path,
+                    default=Path(__file__).resolve().parents[2] / "shared" / "data" / "real-clips",
+                    help="real clips for the frame-cache figure (skipped when absent)")
     args = ap.parse_args(argv)
     q = args.quick
     repeats = 3 if q else 7
@@ -356,6 +521,18 @@ def main(argv: list[str] | None = None) -> int:
         res["memory"] = peak_memory(short, long, tmp)
         print("batch ...", file=sys.stderr)
         res["batch"] = batch_scaling(tmp, 40 if q else 300, 1 if q else 3)
+        small_frames, _ = render("ground-approach", size=(SIDE, SIDE), frames=300, seed=0)
+        small = write_video(tmp / "small.mp4", list(small_frames), (SIDE, SIDE),
+                            times=1 if q else 10)
+        print("small video ...", file=sys.stderr)
+        res["small_video"] = small_video(small, tmp, 3 if q else 5)
+        print("two models ...", file=sys.stderr)
+        res["two_models"] = two_models(looming(200 if q else 600), small, short, repeats)
+    print("live ...", file=sys.stderr)
+    res["live"] = {",".join(names): live_latency(300 if q else 3000, names)
+                   for names in (("afvnn",), ("afvnn", "lgmd"))}
+    print("frame cache ...", file=sys.stderr)
+    res["cache"] = cache_evaluation(args.real, 3)
     res["machine"]["load_average_at_end"] = list(os.getloadavg())
     print(markdown(res))
     if args.json:
