@@ -22,7 +22,7 @@ from afvnn_cli.synth import render
 from afvnn_cli.synth.writer import write_video
 from afvnn_cli.tuning.clips import load_clips, pair_sources, plan_clips
 from afvnn_cli.tuning.evaluator import Evaluator
-from afvnn_cli.tuning.folds import stratified_folds
+from afvnn_cli.tuning.folds import DEFAULT_GROUP, group_keys, stratified_folds
 from afvnn_cli.tuning.space import NOT_SEARCHED, build_space
 from afvnn_cli.tuning.study import TuneConfig, Tuner
 
@@ -113,6 +113,25 @@ def test_folds_are_a_stratified_partition() -> None:
         sorted(sorted(names[i] for i in f) for f in folds)
     with pytest.raises(ParamError):
         stratified_folds(names, positive, 12, seed=0)
+
+
+def test_versions_of_a_scene_share_a_fold() -> None:
+    """A scene rendered at 30 and 60 fps is never trained on in one version, held out in the
+    other; folds stay stratified by (folder, kind)."""
+    names = [f"s{i}_{r}fps.mp4" for i in range(6) for r in (30, 60)] + ["real_a.mp4",
+                                                                        "real_b.mp4"]
+    strata = [("suite", i < 3) for i in range(6) for _ in (30, 60)] + [("real", True)] * 2
+    groups = group_keys(names, DEFAULT_GROUP)
+    assert groups[:2] == ["s0.mp4", "s0.mp4"] and groups[-1] == "real_b.mp4"
+    folds = stratified_folds(names, strata, 2, seed=1, groups=groups)
+    fold_of = {names[i]: f for f, fold in enumerate(folds) for i in fold}
+    for i in range(6):
+        assert fold_of[f"s{i}_30fps.mp4"] == fold_of[f"s{i}_60fps.mp4"]
+    assert fold_of["real_a.mp4"] != fold_of["real_b.mp4"]
+    assert sorted(len(f) for f in folds) == [7, 7]
+    assert group_keys(names, "") == names
+    with pytest.raises(ParamError, match="--group"):
+        group_keys(names, "(")
 
 
 def test_objectives_on_hand_made_scores() -> None:

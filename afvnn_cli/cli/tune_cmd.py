@@ -28,6 +28,7 @@ from afvnn_cli.outputs import check_clashes
 from afvnn_cli.params import load_params
 from afvnn_cli.tuning.clips import load_clips, pair_sources, plan_clips
 from afvnn_cli.tuning.evaluator import Evaluator
+from afvnn_cli.tuning.folds import DEFAULT_GROUP, group_keys
 from afvnn_cli.tuning.report import summary_lines, write_outputs
 from afvnn_cli.tuning.space import build_space, load_space_spec
 from afvnn_cli.tuning.study import SAMPLERS, TuneConfig, Tuner, import_optuna
@@ -128,6 +129,9 @@ def tune_progress(enabled: bool) -> Iterator[Callable[[str, int, int, float | No
 @click.option("--tolerance", type=click.IntRange(min=0), default=10, show_default=True,
               help="Frames an alarm may come before a labelled region and still count "
                    "(as afvnn batch --tolerance).")
+@click.option("--group", default=DEFAULT_GROUP, show_default=True, metavar="REGEX",
+              help="Clips whose names are equal once REGEX is removed share a fold (the "
+                   "default keeps a scene's 30 and 60 fps versions together); '' for none.")
 @click.option("--sampler", type=click.Choice(SAMPLERS), default="tpe", show_default=True,
               help="Optuna sampler: seeded TPE, or CMA-ES (categoricals by TPE).")
 @click.option("--seed", type=int, default=0, show_default=True,
@@ -155,7 +159,8 @@ def tune_progress(enabled: bool) -> Iterator[Callable[[str, int, int, float | No
 @click.pass_context
 def tune(ctx: click.Context, folders: tuple[str, ...], labels: tuple[str, ...], model: str,
          params_file: str | None, space_file: str | None, trials: int, folds: int,
-         objective: str, weight: float, min_warning: str, tolerance: int, sampler: str,
+         objective: str, weight: float, min_warning: str, tolerance: int, group: str,
+         sampler: str,
          seed: int, jobs: int | None, out: str, report_path: str | None,
          json_path: str | None, storage: str | None, study_name: str | None, resume: bool,
          keep_tuned: bool, cache_dir: str | None, quiet: bool) -> None:
@@ -176,7 +181,8 @@ def tune(ctx: click.Context, folders: tuple[str, ...], labels: tuple[str, ...], 
     space = build_space(model, cls, start, load_space_spec(space_file))
     config = TuneConfig(model, start, space,
                         Objective(objective, weight, parse_warning(min_warning)),
-                        trials, folds, sampler, seed, tolerance, keep_tuned)
+                        trials, folds, sampler, seed, tolerance, keep_tuned, group)
+    group_keys([], group)  # a bad REGEX fails here, before any decoding
     sources = pair_sources(folders, labels)
     url = storage or default_storage(out)
     planned = plan_clips(sources, _warn)

@@ -32,6 +32,8 @@ class Clip:
     truth: tuple[Region, ...]
     fps: float | None
     frames: np.ndarray = field(repr=False)  # (N, H, W) uint8, read-only
+    #: The FOLDER it came from (folds are stratified by folder as well as by kind).
+    source: str = ""
 
     @property
     def positive(self) -> bool:
@@ -69,6 +71,7 @@ class Planned:
     name: str
     path: Path
     truth: tuple[Region, ...]
+    source: str = ""
 
 
 def plan_clips(sources: Sequence[Source], warn: Callable[[str], None]) -> list[Planned]:
@@ -99,7 +102,7 @@ def plan_clips(sources: Sequence[Source], warn: Callable[[str], None]) -> list[P
                 warn(f"{source.labels}: {e.name} is labelled but not under {source.folder}; "
                      "left out")
                 continue
-            planned.append(Planned(prefix + e.name, e.path, tuple(e.truth)))
+            planned.append(Planned(prefix + e.name, e.path, tuple(e.truth), source.folder))
             found += 1
         if not found:
             raise LabelsError(f"none of the videos in {source.labels} is under {source.folder}")
@@ -155,7 +158,7 @@ def load_clips(planned: Sequence[Planned], size: tuple[int, int], jobs: int,
         except AfvnnError as exc:
             warn(f"{p.name}: {exc}; left out")
             return None
-        return Clip(p.name, str(p.path), p.truth, fps, frames)
+        return Clip(p.name, str(p.path), p.truth, fps, frames, p.source)
 
     with ThreadPoolExecutor(max(1, jobs)) as pool:
         clips = [c for c in pool.map(one, planned) if c is not None]

@@ -35,7 +35,7 @@ from afvnn_cli.evaluation.objectives import Objective
 from afvnn_cli.params import ParamTable
 from afvnn_cli.tuning.clips import Clip
 from afvnn_cli.tuning.evaluator import Evaluator
-from afvnn_cli.tuning.folds import stratified_folds
+from afvnn_cli.tuning.folds import DEFAULT_GROUP, group_keys, stratified_folds
 from afvnn_cli.tuning.space import Dimension, SearchSpace
 from afvnn_cli.version import __version__
 
@@ -75,6 +75,8 @@ class TuneConfig:
     seed: int = 0
     tolerance: int = 10
     keep_tuned: bool = False
+    #: Clips whose names are equal once this is removed share a fold (:mod:`.folds`).
+    group: str = DEFAULT_GROUP
 
     def fingerprint(self, clips: Sequence[Clip]) -> str:
         """What a resumed study must share with the one it continues."""
@@ -83,7 +85,7 @@ class TuneConfig:
             "objective": [self.objective.name, self.objective.weight,
                           str(self.objective.min_warning)],
             "folds": self.folds, "sampler": self.sampler, "seed": self.seed,
-            "tolerance": self.tolerance,
+            "tolerance": self.tolerance, "group": self.group,
             "clips": [[c.name, len(c.frames), list(map(list, c.truth))] for c in clips],
         }, sort_keys=True, default=str)
 
@@ -247,8 +249,9 @@ class Tuner:
         k = self.config.folds
         if k < 2:
             return final, []
-        folds = stratified_folds([c.name for c in self.clips],
-                                 [c.positive for c in self.clips], k, self.config.seed)
+        names = [c.name for c in self.clips]
+        folds = stratified_folds(names, [(c.source, c.positive) for c in self.clips], k,
+                                 self.config.seed, group_keys(names, self.config.group))
         runs = [StudyRun(f"fold {i + 1}", f"{self.name}.fold{i + 1}of{k}",
                          [j for j in every if j not in held], list(held),
                          seed=self.config.seed + i + 1)
