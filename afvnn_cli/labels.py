@@ -7,6 +7,7 @@ start and end marks the video as a negative, with no collision region.
 
 from __future__ import annotations
 
+import codecs
 import csv
 import io
 import os
@@ -21,7 +22,8 @@ REQUIRED = ("video", "start_frame", "end_frame")
 #: Most bytes read from a labels file (~40 bytes a row: some 25,000 regions).
 MAX_FILE_BYTES = 1 << 20
 
-Labels = dict[str, list[tuple[int, int]]]
+Region = tuple[int, int]
+Labels = dict[str, list[Region]]
 
 
 def _frame(text: str, column: str, where: str) -> int:
@@ -95,3 +97,57 @@ def write_labels(path: str | os.PathLike[str], labels: Mapping[str, list[tuple[i
                 w.writerow([video, "", ""])
             for a, b in regions:
                 w.writerow([video, a, b])
+
+
+def merged_labels(path: str | os.PathLike[str], new: Mapping[str, list[Region]]) -> str:
+    """The text of the labels file at ``path`` with the rows of the videos in ``new`` replaced.
+
+    Every other row, and every column (in the header's order), stays as it was, so
+    a file's own columns (source, licence, notes) survive. A replaced video's rows
+    take the other columns from its first old row and stand where it stood; videos
+    new to the file are appended. The byte-order mark and line ends are kept. A
+    missing file gives the bare format.
+
+    Raises
+    ------
+    LabelsError
+        The existing file is malformed (:func:`read_labels`): nothing is merged.
+    """
+    path = Path(path)
+    header, rows, bom, eol = list(REQUIRED), [], "", "\n"
+    if path.exists():
+        read_labels(path)
+        raw = read_bounded(path, MAX_FILE_BYTES, "labels file", LabelsError)
+        text = raw.decode("utf-8-sig")
+        bom = "\ufeff" if raw.startswith(codecs.BOM_UTF8) else ""
+        eol = "\r\n" if "\r\n" in text else "\n"
+        header, *rows = [r for r in csv.reader(io.StringIO(text, newline="")) if r]
+    col = {c: header.index(c) for c in REQUIRED}
+
+    def rows_of(video: str, template: list[str]) -> list[list[str]]:
+        made = []
+        for region in new[video] or [None]:
+            row = template + [""] * (len(header) - len(template))
+            row[col["video"]] = video
+            row[col["start_frame"]], row[col["end_frame"]] = (
+                ("", "") if region is None else (str(region[0]), str(region[1])))
+            made.append(row)
+        return made
+
+    out: list[list[str]] = []
+    placed: set[str] = set()
+    for row in rows:
+        video = row[col["video"]].strip() if len(row) > col["video"] else ""
+        if video not in new:
+            out.append(row)
+        elif video not in placed:
+            placed.add(video)
+            out += rows_of(video, row)
+    for video in new:
+        if video not in placed:
+            out += rows_of(video, [])
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator=eol)
+    writer.writerow(header)
+    writer.writerows(out)
+    return bom + buf.getvalue()

@@ -12,6 +12,7 @@ import cv2
 import numpy as np
 import pytest
 from click.testing import CliRunner, Result
+from conftest import REAL_CLIPS
 
 from afvnn_cli.cli.main import cli
 from afvnn_cli.labels import read_labels
@@ -254,3 +255,49 @@ def test_committed_sample_regenerates_from_its_readme_command(tmp_path: Path) ->
     assert diff < 1.0
     assert read_labels(tmp_path / "labels.csv")["looming_disc.mp4"] == \
         read_labels(SAMPLES / "labels.csv")["looming_disc.mp4"]
+
+
+_ARGS = ["-s", "looming", "--size", "64x48", "--frames", "12", "--fps", "10", "--set",
+         "contact=10", "--format", "avi", "-q"]
+
+
+def test_merge_keeps_every_column_and_row_it_does_not_own(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    theirs = ('real/a.mp4,10,20,"dashcam, rain",CC-BY 4.0,"said ""stop"""\r\n'
+              "real/b.mp4,,,phone,CC0,\r\n")
+    (out / "labels.csv").write_bytes(
+        ("\ufeffvideo,start_frame,end_frame,source,license,notes\r\n" + theirs
+         + "looming.avi,1,2,synthetic,CC0,old regions\r\n").encode())
+    assert invoke(["synth", str(out), *_ARGS]).exit_code == 0
+    text = (out / "labels.csv").read_bytes().decode()
+    regions = read_labels(out / "labels.csv")["looming.avi"]
+    assert regions and regions != [(1, 2)]
+    a, b = regions[0]
+    assert text == ("\ufeffvideo,start_frame,end_frame,source,license,notes\r\n" + theirs
+                    + f"looming.avi,{a},{b},synthetic,CC0,old regions\r\n")
+
+
+@pytest.mark.parametrize("bad", ["video,start_frame,end_frame\nx.avi,9,3\n", None])
+def test_a_failed_merge_writes_no_video(tmp_path: Path, bad: str | None) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    if bad is None:
+        (out / "labels.csv").mkdir()  # cannot be read, nor replaced
+    else:
+        (out / "labels.csv").write_text(bad)
+    res = invoke(["synth", str(out), *_ARGS])
+    assert res.exit_code == 2 and "Traceback" not in res.output
+    assert sorted(p.name for p in out.iterdir()) == ["labels.csv"]
+
+
+@pytest.mark.skipif(not (REAL_CLIPS / "labels.csv").exists(), reason="real clips not present")
+def test_merge_into_the_real_clip_labels_keeps_the_file(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    original = (REAL_CLIPS / "labels.csv").read_bytes()
+    (out / "labels.csv").write_bytes(original)  # a copy in a temporary folder, deleted after
+    assert invoke(["synth", str(out), *_ARGS]).exit_code == 0
+    merged = (out / "labels.csv").read_bytes()
+    assert merged.startswith(original.rstrip(b"\r\n")) and merged.count(b"\n") == \
+        original.count(b"\n") + 1

@@ -15,7 +15,7 @@ from afvnn_cli.outputs import output_dir
 from afvnn_cli.synth import SCENARIOS, SynthError, render, scenario
 from afvnn_cli.synth.spec import describe
 from afvnn_cli.synth.suite import SUITES, Entry, suite
-from afvnn_cli.synth.writer import FORMATS, update_labels, write_video
+from afvnn_cli.synth.writer import FORMATS, write_clips
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -134,10 +134,9 @@ def synth(outdir: str | None, names: tuple[str, ...], stem: str | None, seed: in
         jobs.append((f"{e.stem}.{fmt}", stream, regions, e))
     with output_dir(outdir, "OUTDIR") as out:
         assert out is not None
-        for filename, stream, regions, e in jobs:
-            fps, size = e.fps, e.size
-            count = write_video(out / filename, stream, fps, size)
-            update_labels(out / "labels.csv", {filename: regions})
-            if not quiet:
-                click.echo(f"wrote {out / filename}: {count} frames {size[0]}x{size[1]} "
-                           f"@ {fps:g} fps, {_region_text(regions)}")
+        written = write_clips(out, [(filename, stream, e.fps, e.size, regions)
+                                    for filename, stream, regions, e in jobs])
+    if not quiet:
+        for video, (_, _, regions, e) in zip(written, jobs, strict=True):
+            click.echo(f"wrote {video.target}: {video.frames} frames {e.size[0]}x{e.size[1]} "
+                       f"@ {e.fps:g} fps, {_region_text(regions)}")
