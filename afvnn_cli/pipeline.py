@@ -17,9 +17,12 @@ from typing import TYPE_CHECKING, Any, TypeVar
 import numpy as np
 
 from afvnn_cli.errors import OutputError, ParamError, VideoError, VideoTruncatedError
+from afvnn_cli.frames_in import ARRAY_SOURCE, first_image, frame_stack, is_in_memory
+from afvnn_cli.frames_in import frames as in_memory_frames
 from afvnn_cli.interrupt import between_frames
 from afvnn_cli.models import PRIMARY, Model, make_model
-from afvnn_cli.params import Params, ParamTable
+from afvnn_cli.models.registry import as_table
+from afvnn_cli.progress import frame_progress
 from afvnn_cli.regions import regions_from_flags
 from afvnn_cli.version import __version__
 from afvnn_cli.video import Frame, LiveFeed, VideoSource, frame_time, gray, prefetch, resize
@@ -27,10 +30,13 @@ from afvnn_cli.writers.base import RunInfo, Sink
 
 if TYPE_CHECKING:
     import pandas as pd
+    from matplotlib.figure import Figure
 
     from afvnn_cli.frame_cache import ClipFrames
 
 Progress = Callable[[int, "int | None"], None]
+#: What :func:`run` and :func:`detect` read: a path, camera index or URL, or frames in memory.
+Source = Any
 
 #: Gray image bytes a decode-ahead reader hands over at once (see video.prefetch).
 _HAND_OVER_BYTES = 2 << 20
@@ -65,6 +71,21 @@ class RunResult:
     @property
     def frames(self) -> int:
         return len(self.rows)
+
+    def __repr__(self) -> str:
+        # The rows (thousands of tuples) stay out: a notebook cell shows this line.
+        state = ", partial" if self.partial else ""
+        return (f"RunResult(source={self.info.source!r}, model={self.info.model!r}, "
+                f"frames={self.frames}, regions={self.regions}{state})")
+
+    def plot(self, true_regions: list[tuple[int, int]] | None = None) -> Figure:
+        """The matplotlib figure of this run, as ``--plot`` draws it into the PNG.
+
+        ``true_regions`` (inclusive frame pairs) are shaded beside the alarms.
+        """
+        from afvnn_cli.writers.plot import run_figure
+
+        return run_figure(self.info, self.columns, self.rows, true_regions, self.partial)
 
     @functools.cached_property
     def table(self) -> pd.DataFrame:
@@ -190,18 +211,48 @@ def run_frames_multi(
 
 
 def run(
-    source: str | int | os.PathLike[str],
-    params: ParamTable | None = None,
+    source: Source,
+    params: Any = None,
     sinks: Sequence[Sink] = (),
     progress: Progress | None = None,
     model: str = PRIMARY,
+    fps: float | None = None,
 ) -> RunResult:
-    """Run collision detection over ``source`` (a path, camera index or URL).
+    """Run collision detection over ``source``; see :func:`detect` for the sources.
 
-    ``params`` is the table of ``model`` (``Params`` for afvnn, ``LgmdParams``
-    for lgmd); ``None`` means its defaults.
+    ``params`` is for ``model``: its table (``Params`` for afvnn, ``LgmdParams``
+    for lgmd), a dict of its keys, a YAML path or a shipped table's name;
+    ``None`` means its defaults. ``fps`` times in-memory frames (a file knows
+    its own).
     """
-    return run_models(source, [make_model(model, params)], [sinks], progress)[0]
+    models = [make_model(model, as_table(model, params))]
+    if is_in_memory(source):
+        return run_in_memory(source, models, [sinks], progress, fps)[0]
+    return run_models(source, models, [sinks], progress)[0]
+
+
+def run_in_memory(
+    source: Any,
+    models: Sequence[Model],
+    sinks_per_model: Sequence[Sequence[Sink]] | None = None,
+    progress: Progress | None = None,
+    fps: float | None = None,
+) -> list[RunResult]:
+    """As :func:`run_models`, over an array ``(T, H, W[, 3])`` or an iterable of images.
+
+    Raises
+    ------
+    ValueError
+        Not frames: a wrong shape or type, an empty source, frames of changing size.
+    """
+    size = frame_size(models)
+    stack = frame_stack(source)
+    images = iter(stack)
+    first = first_image(images)
+    count = len(stack) if isinstance(stack, np.ndarray | list | tuple) else None
+    infos = _infos(ARRAY_SOURCE, fps, first.shape[1], first.shape[0], count, models)
+    return run_frames_multi(in_memory_frames(first, images, size, fps), infos, models,
+                            _sinks(models, sinks_per_model), progress)
 
 
 def run_models(
@@ -368,15 +419,43 @@ def _chain(first: T, rest: Iterable[T]) -> Iterator[T]:
     yield from rest
 
 
-def detect(source: str | int | os.PathLike[str], params: Params | None = None) -> pd.DataFrame:
-    """Per-frame signals of the paper's system for a video, as a DataFrame.
+def detect(source: Source, params: Any = None, model: str = PRIMARY,
+           progress: bool = False, fps: float | None = None) -> pd.DataFrame:
+    """Per-frame signals of a model over a video, as a DataFrame: the CSV's columns.
 
-    Columns: ``frame, time_s, membrane_potential, threshold, spike, direction_h,
-    direction_v, direction_ok, spike_ok, alarm`` (the last four are 0/1: I_D, I_P
-    and C of Eq. 15-17). Raises :class:`~afvnn_cli.errors.VideoError` when the
-    source cannot be read.
+    Parameters
+    ----------
+    source
+        A video file path, a camera index (``0``), a stream URL, a NumPy array
+        of frames ``(T, H, W)`` or ``(T, H, W, 3)`` (colour in OpenCV's BGR
+        order), or any iterable of such images (a list, a generator). Frames are
+        made gray and resized to the model's size, as decoded video is.
+    params
+        ``model``'s parameter table, a dict of its keys (``{"tau": 0.3}``), a
+        YAML path or a shipped table's name (``"literal"``); ``None``: defaults.
+    model
+        ``"afvnn"`` (the paper's system) or ``"lgmd"`` (the baseline).
+    progress
+        Show a progress bar over the frames on stderr.
+    fps
+        Frame rate of in-memory frames, for ``time_s`` (else ``time_s`` is the
+        frame index).
+
+    For afvnn the columns are ``frame, time_s, membrane_potential, threshold,
+    spike, direction_h, direction_v, direction_ok, spike_ok, alarm`` (the last
+    four are 0/1: I_D, I_P and C of Eq. 15-17).
+
+    Raises
+    ------
+    VideoError
+        The source cannot be read.
+    ValueError
+        In-memory frames of a wrong shape or type.
+    TypeError, ParamError
+        ``params`` of a wrong kind, or a bad key or value.
     """
-    result = run(source, params)
+    with frame_progress(progress, "detect") as bar:
+        result = run(source, params, progress=bar, model=model, fps=fps)
     if result.interrupted:
         raise KeyboardInterrupt
     return result.table[list(result.info.columns)].copy()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -54,8 +55,14 @@ def test_version_flag(flag: str) -> None:
 
 def test_wheel_ships_the_tables_the_license_and_its_metadata(tmp_path: Path) -> None:
     """A plain ``pip install .`` gets the tables that ``--params NAME`` reads."""
+    # Built from a copy of what the wheel is made of: setuptools leaves build/ in the tree.
+    src = tmp_path / "src"
+    shutil.copytree(ROOT / "afvnn_cli", src / "afvnn_cli",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    for name in ("pyproject.toml", "README.md", "LICENSE"):
+        shutil.copy(ROOT / name, src / name)
     proc = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w",
-                           str(tmp_path), str(ROOT)], capture_output=True, text=True, timeout=300)
+                           str(tmp_path), str(src)], capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-2000:]
     (wheel,) = tmp_path.glob("afvnn-*.whl")
     with zipfile.ZipFile(wheel) as z:

@@ -4,48 +4,16 @@ from __future__ import annotations
 
 import os
 import sys
-import time
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
 
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-#: Seconds between two updates of a frame progress bar.
-_PROGRESS_EVERY_S = 0.05
+from afvnn_cli.progress import err_console, frame_progress
+
+__all__ = ["console", "err_console", "frame_progress", "progress_enabled"]
 
 console = Console(highlight=False)
-err_console = Console(stderr=True, highlight=False)
 
 
 def progress_enabled(quiet: bool) -> bool:
     """A progress bar only for a person at a terminal: not with --quiet, in CI or in a pipe."""
     return not quiet and not os.environ.get("CI") and sys.stderr.isatty()
-
-
-@contextmanager
-def frame_progress(enabled: bool, label: str) -> Iterator[Callable[[int, int | None], None] | None]:
-    """A rich progress bar over frames; yields the pipeline's progress callback (or None)."""
-    if not enabled:
-        yield None
-        return
-    with Progress(
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("frames"),
-        TimeRemainingColumn(),
-        console=err_console,
-        transient=True,
-    ) as bar:
-        task = bar.add_task(label, total=None)
-        shown = [-_PROGRESS_EVERY_S]
-
-        def update(done: int, total: int | None) -> None:
-            # The bar redraws 10 times a second; an update per frame would cost ~10 us each.
-            now = time.monotonic()
-            if now - shown[0] >= _PROGRESS_EVERY_S or done == total:
-                shown[0] = now
-                bar.update(task, completed=done, total=total)
-
-        yield update

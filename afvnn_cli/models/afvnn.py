@@ -15,7 +15,7 @@ from afvnn_cli.avcdm.looming import (
 )
 from afvnn_cli.avcdm.spiking import AdaptiveThreshold
 from afvnn_cli.core.network import AFVNN, NetworkOutput
-from afvnn_cli.models.base import PlotStyle
+from afvnn_cli.models.base import PlotStyle, check_frames
 from afvnn_cli.models.clock import NetworkClock
 from afvnn_cli.params import Params
 
@@ -90,6 +90,7 @@ class AFVNNModel:
 
     def step(self, frames: np.ndarray) -> dict[str, np.ndarray]:
         """One frame per stream, ``(B, H, W)``, to the record of each stream."""
+        check_frames(frames, self.frame_size, self.batch, self.name)
         if self.clock.ticks(frames) or self._out is None:
             self._out = self.network.step(frames)
         out = self._out

@@ -65,3 +65,31 @@ class Model(Protocol):
     def reset(self) -> None:
         """Forget all history."""
         ...
+
+
+def check_frames(frames: Any, size: tuple[int, int], batch: int, model: str) -> np.ndarray:
+    """``frames`` as given, if it is the ``(batch, height, width)`` stack a model's step reads.
+
+    A model's arithmetic would otherwise fail deep inside (a matmul shape error)
+    or, worse, broadcast a wrong shape silently.
+
+    Raises
+    ------
+    ValueError
+        Not a real-valued NumPy array of shape ``(batch, height, width)``.
+    """
+    width, height = size
+    want = f"({batch}, {height}, {width})"
+    if not isinstance(frames, np.ndarray):
+        raise ValueError(f"{model}.step needs a NumPy array of shape {want} (streams, height, "
+                         f"width) of gray levels, got {type(frames).__name__}")
+    if frames.dtype.kind not in "uif":
+        raise ValueError(f"{model}.step needs gray levels as integers or floats, got dtype "
+                         f"{frames.dtype}")
+    if frames.shape != (batch, height, width):
+        hint = (" (one gray frame: pass frame[None])" if frames.shape == (height, width)
+                else " (frames must be gray and at the model's size: see afvnn_cli.video.gray, "
+                     "resize)")
+        raise ValueError(f"{model}.step needs frames of shape {want}, got "
+                         f"{tuple(frames.shape)}{hint}")
+    return frames

@@ -13,7 +13,7 @@ import cv2
 import numpy as np
 
 from afvnn_cli.avcdm.alarm import SpikeWindow
-from afvnn_cli.models.base import PlotStyle
+from afvnn_cli.models.base import PlotStyle, check_frames
 from afvnn_cli.models.lgmd_params import LgmdParams
 
 # float64 rounds 1/(1+exp(-x)) to exactly 1 for x > ~36.7; kappa is kept in the
@@ -211,6 +211,7 @@ class LgmdModel:
 
     def step(self, frames: np.ndarray) -> dict[str, np.ndarray]:
         """One frame per stream, ``(B, H, W)`` gray 0-255, to the record of each stream."""
+        check_frames(frames, self.frame_size, self.batch, self.name)
         P = self.params
         b = self._buf
         first = b is None or b["lum"].shape != frames.shape

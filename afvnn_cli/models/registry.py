@@ -112,3 +112,31 @@ def resolve_tables(names: Sequence[str], files: Mapping[str, str | Path | None] 
             except ParamError as exc:
                 raise ParamError(f"--set: {exc}" if m == primary else f"--set: {m} {exc}") from None
     return tables
+
+
+def as_table(name: str, params: Any) -> ParamTable | None:
+    """Model ``name``'s table from what a notebook hands over.
+
+    ``params`` is that table itself, a mapping of its YAML keys (``{"tau": 0.3}``,
+    over the defaults), a YAML path or a shipped table's name, or ``None`` (the
+    defaults, returned as ``None``).
+
+    Raises
+    ------
+    TypeError
+        ``params`` is another model's table or of another kind.
+    ParamError
+        A bad file, key or value.
+    """
+    table = model_class(name).table
+    if params is None or isinstance(params, table):
+        return params
+    if isinstance(params, ParamTable):
+        raise TypeError(f"params is a {type(params).__name__}, but model {name!r} reads "
+                        f"{table.__name__}")
+    if isinstance(params, Mapping):
+        return from_mapping(params, cls=table)
+    if isinstance(params, (str, Path)):
+        return load_params(params, cls=table)
+    raise TypeError(f"params must be a {table.__name__}, a dict of its keys or a YAML path, "
+                    f"got {type(params).__name__}")

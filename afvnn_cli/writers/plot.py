@@ -72,7 +72,8 @@ class PlotWriter:
     Parameters
     ----------
     path
-        Target PNG; checked for writability at construction.
+        Target PNG; checked for writability at construction. ``None``: no file,
+        only :meth:`figure` (as :func:`run_figure` does).
     true_regions
         Labelled collision regions (inclusive frame pairs) to shade beside the
         detected ones; ``[]`` marks a negative video, ``None`` no labels.
@@ -84,11 +85,11 @@ class PlotWriter:
         Image size in pixels, (width, height).
     """
 
-    def __init__(self, path: str | os.PathLike[str],
+    def __init__(self, path: str | os.PathLike[str] | None,
                  true_regions: list[Region] | None = None,
                  title_note: str | TitleNote | None = None,
                  size: tuple[int, int] = (1200, 700)):
-        self.path = check_writable(path)
+        self.path = None if path is None else check_writable(path)
         self.true_regions = true_regions
         self.title_note = title_note
         self.size = size
@@ -105,7 +106,8 @@ class PlotWriter:
             values.append(record[k])
 
     def close(self, partial: bool = False) -> None:
-        _save_png(self.figure(partial), self.path)
+        if self.path is not None:
+            _save_png(self.figure(partial), self.path)
 
     def abort(self) -> None:
         self._data = {}
@@ -215,6 +217,16 @@ class PlotWriter:
         if partial:
             lines.append(PARTIAL_NOTE)
         return "\n".join(lines)
+
+
+def run_figure(info: RunInfo, columns: Sequence[str], rows: Sequence[Sequence[Any]],
+               true_regions: list[Region] | None = None, partial: bool = False) -> Figure:
+    """The figure a run's PNG shows, drawn from its rows (``RunResult.plot``)."""
+    writer = PlotWriter(None, true_regions)
+    writer.open(info)
+    for row in rows:
+        writer.write(dict(zip(columns, row, strict=True)))
+    return writer.figure(partial)
 
 
 PARTIAL_NOTE = "partial run: frames processed before the stop"
