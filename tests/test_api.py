@@ -114,17 +114,24 @@ def test_run_result_repr_is_short_and_plot_is_the_png(clip, tmp_path: Path) -> N
 @pytest.mark.parametrize("name", ["afvnn", "lgmd"])
 def test_step_refuses_frames_it_cannot_read(name: str) -> None:
     model = make_model(name)
+    size = r"\(1, 128, 128\)" if name == "afvnn" else r"\(1, height, width\)"
     one = r"got \(128, 128\) \(one gray frame: pass frame\[None\]\)"
-    want = rf"{name}.step needs frames of shape \(1, 128, 128\), {one}"
-    with pytest.raises(ValueError, match=want):
+    with pytest.raises(ValueError, match=rf"{name}.step needs frames of shape {size}, {one}"):
         model.step(np.zeros((128, 128)))
-    with pytest.raises(ValueError, match=r"got \(1, 96, 96\)"):
-        model.step(np.zeros((1, 96, 96)))
+    with pytest.raises(ValueError, match=r"got \(2, 128, 128\)"):
+        model.step(np.zeros((2, 128, 128)))  # two streams to a one-stream model
     with pytest.raises(ValueError, match="needs a NumPy array"):
         model.step([[0] * 128] * 128)
     with pytest.raises(ValueError, match="dtype <U1"):
         model.step(np.full((1, 128, 128), "a"))
     assert model.step(np.zeros((1, 128, 128), np.uint8))["alarm"].shape == (1,)
+
+
+def test_afvnn_step_refuses_another_size() -> None:
+    """AFVNN's layers are built for its table's size (LGMD's arithmetic takes any size)."""
+    with pytest.raises(ValueError, match=r"afvnn.step needs frames of shape \(1, 128, 128\), "
+                                         r"got \(1, 96, 96\) \(frames must be gray"):
+        make_model("afvnn").step(np.zeros((1, 96, 96)))
 
 
 def test_lgmd_table_by_dict_equals_the_table() -> None:

@@ -67,29 +67,37 @@ class Model(Protocol):
         ...
 
 
-def check_frames(frames: Any, size: tuple[int, int], batch: int, model: str) -> np.ndarray:
+def check_frames(frames: Any, size: tuple[int, int] | None, batch: int,
+                 model: str) -> np.ndarray:
     """``frames`` as given, if it is the ``(batch, height, width)`` stack a model's step reads.
 
     A model's arithmetic would otherwise fail deep inside (a matmul shape error)
-    or, worse, broadcast a wrong shape silently.
+    or, worse, broadcast a wrong shape silently. ``size`` is ``(width, height)``;
+    ``None`` accepts any size (a model whose arithmetic does not depend on it).
 
     Raises
     ------
     ValueError
         Not a real-valued NumPy array of shape ``(batch, height, width)``.
     """
-    width, height = size
-    want = f"({batch}, {height}, {width})"
+    want = (f"({batch}, {size[1]}, {size[0]})" if size is not None
+            else f"({batch}, height, width)")
     if not isinstance(frames, np.ndarray):
         raise ValueError(f"{model}.step needs a NumPy array of shape {want} (streams, height, "
                          f"width) of gray levels, got {type(frames).__name__}")
     if frames.dtype.kind not in "uif":
         raise ValueError(f"{model}.step needs gray levels as integers or floats, got dtype "
                          f"{frames.dtype}")
-    if frames.shape != (batch, height, width):
-        hint = (" (one gray frame: pass frame[None])" if frames.shape == (height, width)
-                else " (frames must be gray and at the model's size: see afvnn_cli.video.gray, "
-                     "resize)")
-        raise ValueError(f"{model}.step needs frames of shape {want}, got "
-                         f"{tuple(frames.shape)}{hint}")
+    shape = tuple(frames.shape)
+    if size is None:
+        ok = len(shape) == 3 and shape[0] == batch
+    else:
+        ok = shape == (batch, size[1], size[0])
+    if not ok:
+        if len(shape) == 2 and (size is None or shape == (size[1], size[0])):
+            hint = " (one gray frame: pass frame[None])"
+        else:
+            hint = (" (frames must be gray and at the model's size: see afvnn_cli.video.gray, "
+                    "resize)")
+        raise ValueError(f"{model}.step needs frames of shape {want}, got {shape}{hint}")
     return frames

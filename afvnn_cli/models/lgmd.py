@@ -211,7 +211,8 @@ class LgmdModel:
 
     def step(self, frames: np.ndarray) -> dict[str, np.ndarray]:
         """One frame per stream, ``(B, H, W)`` gray 0-255, to the record of each stream."""
-        check_frames(frames, self.frame_size, self.batch, self.name)
+        # Any size works: kappa is normalised by the cell count, a new size starts afresh.
+        check_frames(frames, None, self.batch, self.name)
         P = self.params
         b = self._buf
         first = b is None or b["lum"].shape != frames.shape
