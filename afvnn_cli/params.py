@@ -19,6 +19,7 @@ from typing import Any, TypeVar
 
 import yaml
 
+from afvnn_cli.avcdm.alarm import AlarmRule
 from afvnn_cli.errors import ParamError
 from afvnn_cli.limits import count_values, read_bounded, show
 
@@ -150,7 +151,7 @@ class Params(ParamTable):
         "directions point outward (an image expanding anywhere in the view); "
         "'time-to-contact': C = the growth of sum M gives a time to contact <= ttc_threshold "
         "while the view expands (docs/model.md)",
-        choices=("direction-and-spikes", "spikes", "direction-or-expansion", "time-to-contact"))
+        choices=tuple(rule.value for rule in AlarmRule))
     expansion_threshold: float = _p(
         0.5, "I_E = 1 when the expansion index (mean outward cosine of the block directions, "
         "[-1, 1]) exceeds this; used by alarm_rule 'direction-or-expansion'", lo=0, hi=1,

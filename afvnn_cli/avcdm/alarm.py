@@ -2,7 +2,27 @@
 
 from __future__ import annotations
 
+import enum
+
 import numpy as np
+
+
+class AlarmRule(str, enum.Enum):
+    """What raises the collision alarm: Eq. (17) as printed, or one of our named options.
+
+    The values are those of ``Params.alarm_rule``, whose validation is the one
+    place a rule is checked; code compares members, never strings.
+    """
+
+    PRINTED = "direction-and-spikes"  # Eq. (17): C = I_D and I_P
+    SPIKES = "spikes"  # C = I_P
+    DIRECTION_OR_EXPANSION = "direction-or-expansion"  # C = (I_D or I_E) and I_P
+    TIME_TO_CONTACT = "time-to-contact"  # the growth of sum M (models/afvnn.py)
+
+    @property
+    def uses_expansion(self) -> bool:
+        """Whether the rule needs the expansion index of the block directions."""
+        return self in (AlarmRule.DIRECTION_OR_EXPANSION, AlarmRule.TIME_TO_CONTACT)
 
 
 def direction_indicator(x_h: np.ndarray, x_v: np.ndarray) -> np.ndarray:
@@ -31,16 +51,17 @@ class SpikeWindow:
         return self.window.sum(axis=0) >= self.N_p
 
 
-def collision_alarm(i_d: np.ndarray, i_p: np.ndarray, rule: str = "direction-and-spikes",
+def collision_alarm(i_d: np.ndarray, i_p: np.ndarray, rule: str = AlarmRule.PRINTED,
                     i_e: np.ndarray | None = None) -> np.ndarray:
     """Eq. (17): ``C = I_D and I_P``.
 
     Our options: ``rule="spikes"`` gives ``C = I_P``; ``rule="direction-or-expansion"``
     gives ``C = (I_D or I_E) and I_P`` with ``I_E`` the expansion indicator.
     """
-    if rule == "spikes":
+    rule = AlarmRule(rule)
+    if rule is AlarmRule.SPIKES:
         return i_p.copy()
-    if rule == "direction-or-expansion":
+    if rule is AlarmRule.DIRECTION_OR_EXPANSION:
         if i_e is None:
             raise ValueError("rule 'direction-or-expansion' needs the expansion indicator")
         return (i_d | i_e) & i_p

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from afvnn_cli.avcdm.alarm import SpikeWindow, collision_alarm, direction_indicator
+from afvnn_cli.avcdm.alarm import AlarmRule, SpikeWindow, collision_alarm, direction_indicator
 from afvnn_cli.avcdm.direction import DirectionBlocks, block_centres, expansion_index
 from afvnn_cli.avcdm.looming import (
     GrowthRate,
@@ -52,7 +52,8 @@ class AFVNNModel:
         self.params = params or Params()
         self.batch = batch
         self._fps: float | None = None
-        if self.params.alarm_rule == "time-to-contact":
+        self.rule = AlarmRule(self.params.alarm_rule)
+        if self.rule is AlarmRule.TIME_TO_CONTACT:
             self.debug_columns = (*type(self).debug_columns, *self.looming_columns)
         self.reset()
 
@@ -101,18 +102,18 @@ class AFVNNModel:
         i_p = self.window.step(spike)  # Eq. (16)
         P = self.params
         i_e = expansion = None
-        if P.alarm_rule in ("direction-or-expansion", "time-to-contact"):
+        if self.rule.uses_expansion:
             centres = block_centres(*out.m2.shape[-2:])
             expansion = expansion_index(self.direction.potentials, centres)
             i_e = expansion > P.expansion_threshold
-        if P.alarm_rule == "time-to-contact":
+        if self.rule is AlarmRule.TIME_TO_CONTACT:
             g = self.growth.step(out.medulla_sum)
             ttc = time_to_contact(g, P.ttc_exponent)
             i_t = ((ttc <= P.ttc_threshold) & (out.medulla_sum >= P.ttc_min_level)
                    & (expansion > P.ttc_expansion_gate))
             alarm = self.persistence.step(i_t)
         else:
-            alarm = collision_alarm(i_d, i_p, P.alarm_rule, i_e)
+            alarm = collision_alarm(i_d, i_p, self.rule, i_e)
         drive = out.lobula_drive
         record = {
             "membrane_potential": y.copy(),
@@ -130,6 +131,6 @@ class AFVNNModel:
             "history_mean": y_bar,
             "direction_block": block.astype(np.int64),
         }
-        if P.alarm_rule == "time-to-contact":
+        if self.rule is AlarmRule.TIME_TO_CONTACT:
             record.update(growth_rate=g, time_to_contact=ttc, expansion_index=expansion)
         return record
