@@ -7,7 +7,7 @@ so that load from other processes hits them alike):
 
 1. core frames/s of AFVNN (default float32, and float64) and LGMD on 128x128
    frames in memory (random, looming), by wall clock and by CPU time;
-2. the core against the naive reference (benchmarks/reference.py): float64
+2. the core against the naive reference (tests/reference/afvnn.py): float64
    within 1e-9, float32 with the same decisions, and the speed-ups;
 3. ``afvnn detect`` end to end (in-process ``pipeline.run`` with a CSV sink,
    the same with decode-ahead off, and the CLI in a subprocess) on a 640x480
@@ -60,11 +60,12 @@ from afvnn_cli.writers.csv_writer import CSVWriter
 from afvnn_cli.writers.mcap_writer import MCAPWriter
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+# The oracles live with the tests, outside the package.
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from lgmd_oracle import OracleLgmdModel
+from reference.afvnn import ReferenceModel, compare
+from reference.lgmd import OracleLgmdModel
 
 from benchmarks.camera import paced
-from benchmarks.reference import ReferenceModel, compare
 
 #: The CLI, run by this interpreter: no need for ``afvnn`` on PATH (an unactivated venv).
 AFVNN = (sys.executable, "-m", "afvnn_cli")
@@ -263,7 +264,7 @@ def core_fps(n: int, repeats: int) -> dict[str, float]:
                                  ("lgmd float64", "lgmd", LgmdParams(precision="float64"))):
         for kind, frames in inputs.items():
             variants[f"{label}/{kind}"] = _feed(model, [f[None] for f in frames], params=params)
-    for kind, frames in inputs.items():  # the LGMD this round replaced (tests/lgmd_oracle.py)
+    for kind, frames in inputs.items():  # the LGMD this round replaced (tests/reference/lgmd.py)
         variants[f"lgmd before (round 3)/{kind}"] = _feed_oracle([f[None] for f in frames])
     wall = interleaved(variants, repeats)
     cpu = interleaved(variants, repeats, time.process_time)

@@ -6,6 +6,15 @@ import math
 
 import numpy as np
 import pytest
+from reference.as_written import (
+    cartridges,
+    correlation,
+    direction_potentials,
+    excitatory_flow,
+    luminance,
+    neighbour_mean,
+    photoreceptors,
+)
 
 from afvnn_cli.avcdm.alarm import SpikeWindow, collision_alarm, direction_indicator
 from afvnn_cli.avcdm.direction import block_sums
@@ -16,10 +25,9 @@ from afvnn_cli.avcdm.spiking import (
     spikes,
     threshold,
 )
-from afvnn_cli.core.lamina import CartridgeChange, cartridges, excitatory_flow, neighbour_mean
+from afvnn_cli.core.lamina import CartridgeChange
 from afvnn_cli.core.lobula import lobula_input
-from afvnn_cli.core.medulla import correlation, direction_potentials, medulla_output
-from afvnn_cli.core.retina import luminance, photoreceptors
+from afvnn_cli.core.medulla import medulla_output
 from afvnn_cli.core.shunting import shunting_step
 
 UNIFORM = np.full((3, 3), 1 / 9)

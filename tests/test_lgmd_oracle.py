@@ -1,4 +1,4 @@
-"""The optimized LGMD equals the implementation it replaced (tests/lgmd_oracle.py) to 1e-9."""
+"""The optimized LGMD equals the implementation it replaced (tests/reference/lgmd.py) to 1e-9."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import warnings
 import numpy as np
 import pytest
 from conftest import ground_approach_frames, looming_frames
-from lgmd_oracle import OracleLgmdModel
-from lgmd_oracle import grouping_layer as oracle_grouping
+from reference.lgmd import OracleLgmdModel
+from reference.lgmd import grouping_layer as oracle_grouping
 
 from afvnn_cli.models.lgmd import LgmdModel, grouping_layer
 from afvnn_cli.models.lgmd_params import LgmdParams

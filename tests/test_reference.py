@@ -1,4 +1,4 @@
-"""The optimised core against the naive cell-by-cell reference (benchmarks/reference.py).
+"""The optimised core against the naive cell-by-cell reference (tests/reference/afvnn.py).
 
 Every record column is compared frame by frame by ``reference.compare``: values
 within 1e-9 with ``precision: float64``, 0/1 decisions exactly, the direction block
@@ -8,19 +8,16 @@ with values within float32 rounding.
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from conftest import bar_frames, ground_approach_frames, looming_frames
+from reference.afvnn import ReferenceModel, compare
 
 from afvnn_cli.models.afvnn import AFVNNModel
 from afvnn_cli.params import CONFIG_DIR, Params, load_params
 from afvnn_cli.synth import render
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from benchmarks.reference import ReferenceModel, compare
 
 ROOT = Path(__file__).resolve().parents[1]
 SMALL = Params(width=64, height=64, precision="float64")
@@ -38,6 +35,8 @@ CONFIGS = {
     "literal-shunting-mean-existing": SMALL.replace(shunting="literal", border="mean-existing"),
     "zero-border-rectified-exp1m": SMALL.replace(border="zero", medulla_response="rectified",
                                                  medulla_sigmoid="exp(1-m)"),
+    "direction-or-expansion": SMALL.replace(alarm_rule="direction-or-expansion",
+                                            expansion_threshold=0.3),
     "8bit-spikes-dt": SMALL.replace(luminance_scale="8bit", alarm_rule="spikes",
                                     spike_at_zero=True, dt=0.5, lam=0.05, l=3, tau=0.4,
                                     S_p=4, N_p=2, eps=1e-3, A_P=1.5, B_P=3.0,
@@ -75,6 +74,23 @@ def test_ground_approach_alarms_match_reference():
     core, ref = _run_both(ground_approach_frames(n=54, contact=50), Params(precision="float64"))
     assert any(r["alarm"] for r in ref), "the stimulus must exercise the alarm"
     _compare(core, ref)
+
+
+def test_expansion_rule_alarms_match_reference():
+    # A centred looming disc does not move down: the printed rule never alarms on it,
+    # the expansion rule does, so the comparison checks I_E and not only I_D.
+    frames = looming_frames(n=40, contact=36)
+    printed = ReferenceModel(Params(precision="float64"))
+    assert not any(printed.step(f)["alarm"] for f in frames)
+    core, ref = _run_both(frames, Params(precision="float64", alarm_rule="direction-or-expansion"))
+    assert any(r["alarm"] for r in ref), "the stimulus must exercise the expansion rule"
+    _compare(core, ref)
+
+
+def test_reference_refuses_what_it_does_not_cover():
+    for option in ({"alarm_rule": "time-to-contact"}, {"windows": "seconds"}):
+        with pytest.raises(NotImplementedError, match=next(iter(option))):
+            ReferenceModel(Params(**option))
 
 
 @pytest.mark.parametrize("scenario", ["car-approach", "pan"])

@@ -13,48 +13,14 @@ _NEIGHBOURS[1, 1] = 0.0
 _DEPTH = {np.dtype(np.float64): cv2.CV_64F, np.dtype(np.float32): cv2.CV_32F}
 
 
-def cartridges(p: np.ndarray, w: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-    """Eq. (2): each 8x8 photoreceptor block feeds a 6x6 patch of cartridges.
-
-    ``X[6i+k, 6j+l] = sum_{u,v=0..2} w[u, v] * p[8i+k+u, 8j+l+v]`` for ``0 <= k, l < 6``:
-    a "valid" 3x3 filter inside each block, so blocks never mix.
-
-    One 3x3 correlation over the whole stack, read at the block interiors: the
-    window of an interior pixel never leaves its own 8x8 block, so neither the
-    image border nor the next stream of the stack (images are stacked as rows)
-    reaches the result.
-
-    Parameters
-    ----------
-    p
-        Photoreceptor signals, shape ``(..., M, N)`` with ``M, N`` multiples of 8.
-    w
-        The 3x3 weights ``w_uv``, of ``p``'s dtype (float64 or float32).
-    out
-        Optional array of the result's shape and ``p``'s dtype to write into.
-
-    Returns
-    -------
-    numpy.ndarray
-        Shape ``(..., 6M/8, 6N/8)``.
-    """
-    *lead, M, N = p.shape
-    m, n = M // 8, N // 8
-    dtype = p.dtype if p.dtype in (np.float32, np.float64) else np.dtype(np.float64)
-    if p.dtype != dtype or not p.flags.c_contiguous:
-        p = np.ascontiguousarray(p, dtype=dtype)
-    flat = p.reshape(-1, N)
-    full = cv2.filter2D(flat, _DEPTH[dtype], w.astype(dtype, copy=False),
-                        borderType=cv2.BORDER_REPLICATE)
-    if out is None:
-        out = np.empty((*lead, 6 * m, 6 * n), dtype=dtype)
-    return _copy_interiors(full.reshape(*lead, M, N), out)
-
-
 def block_interiors(full: np.ndarray) -> np.ndarray:
     """The cartridges of Eq. (2) inside a whole-image 3x3 correlation ``(..., M, N)``.
 
-    Returns a ``(..., M/8, 6, N/8, 6)`` view: the 6x6 interior of every 8x8 block.
+    Eq. (2), ``X[6i+k, 6j+l] = sum_{u,v} w[u, v] p[8i+k+u, 8j+l+v]``, is a "valid"
+    3x3 filter inside each 8x8 block: one correlation over the whole stack read at
+    the block interiors, whose windows never leave their own block, so neither
+    the image border nor the next stream of the stack (stacked as rows) reaches
+    it. Returns a ``(..., M/8, 6, N/8, 6)`` view: the 6x6 interior of every block.
     """
     *lead, M, N = full.shape
     return full.reshape(*lead, M // 8, 8, N // 8, 8)[..., 1:7, :, 1:7]
@@ -89,11 +55,11 @@ class CartridgeChange:
 
     Eq. (1) averages this and the last frame's luminance and Eq. (2) is linear, so
     ``X(t) - X(t-1) = C[L(t) - L(t-2)] / 2`` with ``C`` the block-interior filter of
-    :func:`cartridges`. Each frame then costs one difference of raw frames (exact
-    for 8-bit frames), one 3x3 filter with the luminance scale and the 1/2 folded
-    into the weights, and one copy of the block interiors. Before the first frame
+    Eq. (2) (:func:`block_interiors`). Each frame then costs one difference of raw
+    frames (exact for 8-bit frames), one 3x3 filter with the luminance scale and the
+    1/2 folded into the weights, and one copy of the block interiors. Before the first frame
     the earlier frames equal it, so ``E`` starts at 0. Streams are stacked as rows
-    of one image; as in :func:`cartridges`, no window reaches across them.
+    of one image; as :func:`block_interiors` says, no window reaches across them.
 
     Parameters
     ----------
@@ -195,21 +161,3 @@ class NeighbourMean:
         if self._count is not None:
             np.divide(inner, self._count, out=inner)
         return inner
-
-
-def neighbour_mean(E: np.ndarray, border: str) -> np.ndarray:
-    """The mean of the 8 neighbours of every cartridge, as used by Eq. (3).
-
-    ``border`` says what lies outside the grid: ``"replicate"`` repeats the edge,
-    ``"zero"`` puts zeros (still dividing by 8), ``"mean-existing"`` averages only
-    the neighbours that exist.
-    """
-    nm = NeighbourMean(E.shape, border)
-    pad = nm.padded()
-    pad[..., 1:-1, 1:-1] = E
-    return nm(pad)
-
-
-def excitatory_flow(E: np.ndarray, E_prev: np.ndarray, border: str) -> np.ndarray:
-    """Eq. (3): ``Y_rs = E_rs - (1/8) sum_{neighbours} f(E)``, delayed lateral inhibition."""
-    return E - neighbour_mean(E_prev, border)

@@ -93,33 +93,6 @@ def correlate_features(F: np.ndarray, F_prev: np.ndarray, out: np.ndarray | None
     return out
 
 
-def _correlate(x: np.ndarray, x_prev: np.ndarray,
-               signs: tuple[float, float, float]) -> np.ndarray:
-    weights = feature_weights(signs, x.dtype)
-    return correlate_features(block_features(x, weights=weights),
-                              block_features(x_prev, weights=weights))
-
-
-def _grid(values: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
-    *lead, R, S = shape
-    return values.reshape(*lead, R // 3, S // 3)
-
-
-def correlation(x: np.ndarray, x_prev: np.ndarray, sign: int) -> np.ndarray:
-    """Eq. (5): ``m_pq = sum_k [c(t) f(x_k) - x_k(t) f(c)]`` over the 8 neighbours k.
-
-    With ``S`` the 3x3 block sum and ``c`` its centre the sum equals
-    ``c(t) S(t-1) - S(t) c(t-1)`` (the centre's own terms cancel). ``sign = -1``
-    reverses the correlator.
-
-    Returns
-    -------
-    numpy.ndarray
-        Shape ``(..., 2m, 2n)``.
-    """
-    return _grid(_correlate(x, x_prev, (sign, 1.0, 1.0))[..., 0, :], x.shape)
-
-
 def medulla_output(m: np.ndarray, sigmoid: str, out: np.ndarray | None = None) -> np.ndarray:
     """Eq. (6): ``M_pq = 1 / (1 + exp(-m_pq)) - 0.5`` (or ``exp(1 - m)`` as printed).
 
@@ -132,17 +105,3 @@ def medulla_output(m: np.ndarray, sigmoid: str, out: np.ndarray | None = None) -
     np.tanh(z, out=z)
     z *= 0.5
     return z
-
-
-def direction_potentials(
-    x: np.ndarray, x_prev: np.ndarray, sign: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """Eq. (11), (12): horizontal and vertical potentials ``(m2h, m2v)`` of each m2 cell.
-
-    ``m1_k - m1bar_k = x_0 f(x_k) - x_k f(x_0)`` projected on ``(cos, sin) theta_k``.
-    The printed sum is large when activity moved *from* k *to* the centre, i.e. in
-    direction ``theta_k + pi``; ``sign = -1`` flips it so that the vector points the
-    way the object moves, with v positive upward.
-    """
-    m = _correlate(x, x_prev, (1.0, sign, sign))
-    return _grid(m[..., 1, :], x.shape), _grid(m[..., 2, :], x.shape)

@@ -4,8 +4,12 @@ The oracle for the optimised core (``afvnn_cli/core``, ``afvnn_cli/avcdm``):
 ``tests/test_reference.py`` checks every record column against it, and
 ``benchmarks/bench.py`` times it. It shares no code with the package, only the
 parameter table (:class:`afvnn_cli.params.Params`), and favours the shape of the
-paper's sums (Zhang, Yue & Zhang 2015; ``/work/shared/paper/MODEL-NOTES.md``)
-over speed: one Python loop per sum over cells, Python floats throughout.
+paper's sums (Zhang, Yue & Zhang 2015; ``../shared/paper/MODEL-NOTES.md`` from a
+checkout) over speed: one Python loop per sum over cells, Python floats throughout.
+
+Every ``alarm_rule`` of Eq. (17) is covered except ``time-to-contact``, and only
+``windows: frames``; the model refuses the options it does not cover rather than
+silently reading them as the printed ones.
 
 The readings are the package's (``docs/model.md``): delayed = current at the
 first frame, the exact exponential step of the shunting equations with the
@@ -31,6 +35,9 @@ ANGLES = {
 NEIGHBOURS = [(du, dv) for du in (-1, 0, 1) for dv in (-1, 0, 1) if (du, dv) != (0, 0)]
 
 Grid = list[list[float]]
+#: The options whose every value the transcription does not cover: name -> the values it does.
+COVERED = {"alarm_rule": ("direction-and-spikes", "spikes", "direction-or-expansion"),
+           "windows": ("frames",)}
 
 
 def shunt(x: float, u: float, A: float, B: float, dt: float, form: str) -> float:
@@ -52,6 +59,10 @@ class ReferenceModel:
     def __init__(self, params: Params | None = None):
         self.P = params or Params()
         P = self.P
+        for key, values in COVERED.items():
+            if getattr(P, key) not in values:
+                raise NotImplementedError(f"the reference does not cover {key}="
+                                          f"{getattr(P, key)!r}")
         raw = [1.0 - P.lam * i for i in range(1, P.l + 1)]
         self.weights = [r / sum(raw) for r in raw]  # Eq. (6'), newest first
         self.history = [0.0] * P.l
@@ -117,7 +128,7 @@ class ReferenceModel:
         self.total_prev = total
         self.y_lob = shunt(self.y_lob, drive, P.A_P, P.B_P, P.dt, P.shunting)
         x_h, x_v, block, sizes = self.direction(m2h, m2v)
-        record = self.avcdm(self.y_lob, x_h, x_v)
+        record = self.avcdm(self.y_lob, x_h, x_v, self.expansion())
         record.update(direction_h=x_h, direction_v=x_v, direction_block=block,
                       lobula_input=drive, lobula_input_norm=drive / (P.A_P + abs(drive)),
                       medulla_sum=total, block_sizes=sizes)
@@ -156,11 +167,31 @@ class ReferenceModel:
             new.append((shunt(Xh, uh, P.A_l, P.B_l, P.dt, P.shunting),
                         shunt(Xv, uv, P.A_l, P.B_l, P.dt, P.shunting)))
         self.block_prev, self.blocks = sums, new
+        self.centres = [(r + 4.0, s + 4.0) for r, s in corners]
         sizes = [abs(h) + abs(v) for h, v in new]
         best = sizes.index(max(sizes))
         return new[best][0], new[best][1], best, sizes
 
-    def avcdm(self, y: float, x_h: float, x_v: float) -> dict[str, Any]:
+    def expansion(self) -> float:
+        """Our expansion index: the mean outward cosine of the block directions, in [-1, 1].
+
+        With weights ``w_b = |X_b|``, the centre of activity ``c = sum w_b p_b / sum w_b``
+        over the block centres ``p_b`` and ``r_b`` the unit vector from ``c`` to ``p_b``
+        (v upward): ``sum_b X_b . r_b / sum_b w_b``; 0 when no block is active.
+        """
+        weights = [math.hypot(h, v) for h, v in self.blocks]
+        total = sum(weights)
+        if total <= 0:
+            return 0.0
+        c_row = sum(w * p[0] for w, p in zip(weights, self.centres, strict=True)) / total
+        c_col = sum(w * p[1] for w, p in zip(weights, self.centres, strict=True)) / total
+        radial = 0.0
+        for (h, v), (row, col) in zip(self.blocks, self.centres, strict=True):
+            dx, dy = col - c_col, c_row - row  # rows grow downward, v upward
+            radial += (h * dx + v * dy) / (math.hypot(dx, dy) or 1.0)
+        return radial / total
+
+    def avcdm(self, y: float, x_h: float, x_v: float, expansion: float) -> dict[str, Any]:
         """Eq. (6'), (8)-(10) and (15)-(17)."""
         P = self.P
         y_bar = sum(w * h for w, h in zip(self.weights, self.history, strict=True))
@@ -181,7 +212,12 @@ class ReferenceModel:
         self.spike_log = [*self.spike_log, spike][-(P.S_p + 1):]
         i_p = int(sum(self.spike_log) >= P.N_p)
         i_d = int(abs(x_v) >= abs(x_h) and x_v < 0)
-        alarm = i_p if P.alarm_rule == "spikes" else i_d & i_p
+        if P.alarm_rule == "spikes":
+            alarm = i_p
+        elif P.alarm_rule == "direction-or-expansion":
+            alarm = (i_d | int(expansion > P.expansion_threshold)) & i_p
+        else:
+            alarm = i_d & i_p
         return {"membrane_potential": y, "threshold": sigma, "spike": spike,
                 "direction_ok": i_d, "spike_ok": i_p, "alarm": alarm,
                 "relative_change": y_hat, "history_mean": y_bar}
