@@ -3,15 +3,15 @@
 #
 #   benchmarks/evaluate_all.sh [OUTDIR]        (default /tmp/afvnn-eval)
 #
-# Environment: AFVNN_REAL_CLIPS (default /work/shared/data/real-clips), JOBS (default 2),
-# TOLERANCE (default 0). Writes OUTDIR/{real-clips,suite}.{json,md,xml} (AFVNN alone) and
+# Environment: AFVNN_REAL_CLIPS (default ../shared/data/real-clips, beside the
+# repository), JOBS (default 2), TOLERANCE (default 0). Writes OUTDIR/{real-clips,suite}.{json,md,xml} (AFVNN alone) and
 # OUTDIR/{real-clips,suite}-both.{json,md,xml} (AFVNN and LGMD side by side, one decode);
 # the clips are read in place, never copied. A batch exit status of 1 (a missed video, a regression)
 # is reported, not fatal: the tables are still wanted.
 set -euo pipefail
 
 out=${1:-/tmp/afvnn-eval}
-clips=${AFVNN_REAL_CLIPS:-/work/shared/data/real-clips}
+clips=${AFVNN_REAL_CLIPS:-$(dirname "$0")/../../shared/data/real-clips}
 jobs=${JOBS:-2}
 tolerance=${TOLERANCE:-0}
 mkdir -p "$out"

@@ -123,26 +123,6 @@ def test_batched_step_equals_independent_streams():
                                        atol=1e-12, err_msg=key)
 
 
-def test_streams_in_different_chunks_equal_independent_streams():
-    # the retina-to-LMC work runs in chunks of CHUNK streams: the last chunk is short,
-    # and every stream of every chunk must keep its own history
-    from afvnn_cli.core.network import CHUNK
-    from afvnn_cli.models.afvnn import AFVNNModel
-
-    stimuli = [ground_approach_frames(seed=0, n=40), bar_frames(30, n=40),
-               looming_frames(n=40, contact=36), bar_frames(200, n=40)]
-    streams = [stimuli[i % len(stimuli)][::-1] if i >= len(stimuli) else stimuli[i]
-               for i in range(CHUNK + 2)]
-    batched = AFVNNModel(batch=len(streams))
-    rows = [batched.step(np.stack(frames)) for frames in zip(*streams, strict=True)]
-    assert len(batched.network._buf.fronts) == 2
-    for i, frames in enumerate(streams):
-        single = run_model(frames)
-        for key in single:
-            np.testing.assert_allclose([r[key][i] for r in rows], single[key], rtol=0,
-                                       atol=1e-12, err_msg=f"stream {i}: {key}")
-
-
 def test_expansion_option_catches_a_centred_approach_without_new_alarms_on_translation():
     from afvnn_cli.synth import render
 

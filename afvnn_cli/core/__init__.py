@@ -1,4 +1,4 @@
-"""AFVNN: the four-layer network (retina, lamina, medulla, lobula), pure NumPy, no I/O."""
+"""AFVNN: the four-layer network (retina, lamina, medulla, lobula) in NumPy and OpenCV, no I/O."""
 
 from afvnn_cli.core.network import AFVNN, NetworkOutput
 

@@ -1,8 +1,8 @@
 """The AFVNN stepper: retina -> lamina -> medulla -> lobula, one frame at a time.
 
 Speed (docs/performance.md): every per-cell array is allocated once per stream
-shape and updated in place; Eq. (1)-(4) run per chunk of :data:`CHUNK` streams,
-the 3x3 stages as OpenCV filters over each chunk's stack; Eq. (1) and (2) run as
+shape and updated in place; the 3x3 stages of Eq. (1)-(4) run as OpenCV filters
+over the stack of every stream's frames; Eq. (1) and (2) run as
 one filter of the frames' difference
 (:class:`~afvnn_cli.core.lamina.CartridgeChange`, by linearity); the medulla keeps
 last frame's block features (:func:`~afvnn_cli.core.medulla.block_features`)
@@ -54,12 +54,6 @@ class NetworkOutput(NamedTuple):
     m2: np.ndarray
 
 
-#: Streams whose retina-to-LMC work runs together: their work arrays (~0.3 MiB a
-#: stream in float32) then stay in the L2 cache, where a 16-stream stack's would not
-#: (docs/performance.md).
-CHUNK = 4
-
-
 class _Front:
     """Eq. (1)-(4) for ``B`` streams: frames in, LMC potentials ``x`` out, in place."""
 
@@ -103,8 +97,7 @@ class _Buffers:
         cells = (R // 3) * (S // 3)
         f = functools.partial(np.empty, dtype=dtype)
         self.shape = (B, H, W)
-        self.chunks = [slice(i, min(i + CHUNK, B)) for i in range(0, B, CHUNK)]
-        self.fronts = [_Front(c.stop - c.start, H, W, params, dtype) for c in self.chunks]
+        self.front = _Front(B, H, W, params, dtype)
         self.F = f((B, 4, cells))
         self.F_prev = np.zeros((B, 4, cells), dtype=dtype)
         self.m = f((B, 3, cells))
@@ -149,11 +142,10 @@ class AFVNN:
         """
         P = self.params
         b = self._buffers(frames.shape)
-        for chunk, front in zip(b.chunks, b.fronts, strict=True):
-            if self._first:
-                front.reset()
-            x = front.step(frames[chunk])  # Eq. (1)-(4)
-            block_features(x, out=b.F[chunk], weights=self._weights)
+        if self._first:
+            b.front.reset()
+        x = b.front.step(frames)  # Eq. (1)-(4)
+        block_features(x, out=b.F, weights=self._weights)
         if self._first:
             b.F_prev[...] = b.F
         correlate_features(b.F, b.F_prev, out=b.m, work=b.m_work)  # Eq. (5), (12)
