@@ -269,6 +269,14 @@ def invoke_params_validate(path: Path, *extra: str) -> Result:
     return CliRunner().invoke(cli, ["params", "validate", *extra, str(path)], prog_name="afvnn")
 
 
+def test_cmaes_sampler_runs_quietly(clips_dir: Path, tmp_path: Path) -> None:
+    out = tmp_path / "cma.yaml"
+    res = tune(clips_dir, out, "--sampler", "cmaes", "--trials", "3", "--keep-tuned")
+    assert res.exit_code == 0, res.output
+    assert res.stderr == ""  # no Optuna warning leaks
+    assert "# search: cmaes sampler" in out.read_text()
+
+
 def test_lgmd_is_tuned_in_its_own_table(clips_dir: Path, tmp_path: Path) -> None:
     out = tmp_path / "lgmd.yaml"
     res = tune(clips_dir, out, "--model", "lgmd", "--trials", "2", "--keep-tuned")

@@ -174,9 +174,8 @@ class TuneResult:
 
 def _sampler(optuna: Any, config: TuneConfig, seed: int) -> Any:
     if config.sampler == "cmaes":
-        x0 = _start_values(config, numeric_only=True)
         return optuna.samplers.CmaEsSampler(
-            seed=seed, x0=x0 or None, with_margin=True, warn_independent_sampling=False,
+            seed=seed, with_margin=True, warn_independent_sampling=False,
             independent_sampler=optuna.samplers.TPESampler(seed=seed))
     return optuna.samplers.TPESampler(seed=seed)
 
@@ -187,11 +186,10 @@ def _in_range(dim: Dimension, value: Any) -> bool:
     return dim.low <= value <= dim.high  # type: ignore[operator]
 
 
-def _start_values(config: TuneConfig, numeric_only: bool = False) -> dict[str, Any]:
+def _start_values(config: TuneConfig) -> dict[str, Any]:
     """The start's value of every searched key that lies in its range."""
     values = config.start.to_dict()
-    return {d.key: values[d.key] for d in config.space.dims
-            if _in_range(d, values[d.key]) and not (numeric_only and d.kind == "choice")}
+    return {d.key: values[d.key] for d in config.space.dims if _in_range(d, values[d.key])}
 
 
 def _distributions(optuna: Any, dims: Sequence[Dimension]) -> dict[str, Any]:
