@@ -56,6 +56,15 @@ def read_labels(path: str | os.PathLike[str]) -> Labels:
                 raise LabelsError(f"{path}: missing column(s) {', '.join(missing)}")
             labels: Labels = {}
             negative: set[str] = set()
+            # A row given twice would count its region twice: refused, naming both lines.
+            lines: dict[tuple[str, int, int] | str, int] = {}
+
+            def once(key: tuple[str, int, int] | str, row_text: str) -> None:
+                first = lines.setdefault(key, reader.line_num)
+                if first != reader.line_num:
+                    raise LabelsError(f"{path}:{reader.line_num}: the row {row_text} is given "
+                                      f"twice (also line {first})")
+
             for row in reader:
                 where = f"{path}:{reader.line_num}"
                 video = (row["video"] or "").strip()
@@ -67,6 +76,7 @@ def read_labels(path: str | os.PathLike[str]) -> Labels:
                     if labels.get(video):
                         raise LabelsError(f"{where}: {video} is listed both with and without "
                                           "collision regions")
+                    once(video, f"{video},,")
                     labels.setdefault(video, [])
                     negative.add(video)
                     continue
@@ -78,6 +88,7 @@ def read_labels(path: str | os.PathLike[str]) -> Labels:
                 if video in negative:
                     raise LabelsError(f"{where}: {video} is listed both with and without "
                                       "collision regions")
+                once((video, a, b), f"{video},{a},{b}")
                 labels.setdefault(video, []).append((a, b))
     except (UnicodeDecodeError, csv.Error) as exc:
         raise LabelsError(f"cannot read labels file {path}: {exc}") from None

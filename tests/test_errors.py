@@ -325,6 +325,15 @@ def test_bad_set(clip: Path, assignment: str, message: str) -> None:
     assert error_line(invoke("detect", str(clip), "--set", assignment), 2) == message
 
 
+def test_set_and_params_when_only_lgmd_runs_are_refused(clip: Path) -> None:
+    assert error_line(invoke("detect", str(clip), "--model", "lgmd", "--set", "tau=0.3"), 2) \
+        == "--set tau: a bare key is afvnn's, and afvnn is not run (--model lgmd); lgmd's " \
+           "keys are lgmd.KEY"
+    assert error_line(invoke("batch", str(clip.parent), "--labels", str(clip), "--model", "lgmd",
+                             "--params", str(clip)), 2) \
+        == "--params needs --model afvnn (or afvnn,lgmd) (see 'afvnn batch --help')"
+
+
 # --- labels ---------------------------------------------------------------------------------
 
 
@@ -348,6 +357,10 @@ def folder(tmp_path: Path, clip: Path) -> Path:
         (f"{HEADER}clip.avi,-1,3\n", "{}:2: start_frame must be >= 0, got -1"),
         (f"{HEADER}clip.avi,1,2.5\n", "{}:2: end_frame must be a whole frame number, got '2.5'"),
         (f"{HEADER}clip.avi,1,\n", "{}:2: give both start_frame and end_frame, or neither"),
+        (f"{HEADER}clip.avi,20,25\nclip.avi,020,25\n",
+         "{}:3: the row clip.avi,20,25 is given twice (also line 2)"),
+        (f"{HEADER}clip.avi,,\nclip.avi,,\n",
+         "{}:3: the row clip.avi,, is given twice (also line 2)"),
     ],
 )
 def test_bad_labels(folder: Path, tmp_path: Path, rows: str, message: str) -> None:

@@ -30,7 +30,7 @@ def test_numbers_without_a_dot_are_numbers(tmp_path: Path) -> None:
                                     "[1e-1, 1e-1, 1e-1]]\nl: 4e0\n"))
     assert (p.eps, p.B_l, p.tau, p.A_l, p.l) == (1e-6, 1e308, 0.25, 5.0, 4)
     assert p.w_uv[1] == [0.1, 0.2, 0.1]
-    assert resolve_tables([], assignments=("tau=1e-9", "dt=2E0"))[PRIMARY].tau == 1e-9
+    assert resolve_tables([PRIMARY], assignments=("tau=1e-9", "dt=2E0"))[PRIMARY].tau == 1e-9
 
 
 @pytest.mark.parametrize("value", ["nan", ".nan", "inf", "-Infinity", ".inf", "1e309"])
@@ -38,7 +38,7 @@ def test_nan_and_infinity_are_still_refused(tmp_path: Path, value: str) -> None:
     with pytest.raises(ParamError, match="parameter 'B_l': must be finite"):
         load_params(_yaml(tmp_path, f"B_l: {value}\n"))
     with pytest.raises(ParamError, match="parameter 'B_l': must be finite"):
-        resolve_tables([], assignments=(f"B_l={value}",))
+        resolve_tables([PRIMARY], assignments=(f"B_l={value}",))
 
 
 def test_a_word_is_still_not_a_number(tmp_path: Path) -> None:

@@ -26,8 +26,9 @@ class AfvnnGroup(click.Group):
         try:
             rv = super().main(args=argv, prog_name=prog, standalone_mode=False, **kwargs)
         except click.exceptions.UsageError as exc:
+            # One prefix for every error (docs/errors.md); the hint names the subcommand.
             cmd = exc.ctx.command_path if exc.ctx else prog
-            _error(cmd, f"{exc.format_message()} (see '{cmd} --help')")
+            _error(prog, f"{exc.format_message()} (see '{cmd} --help')")
             sys.exit(EXIT_USAGE)
         except click.exceptions.Abort:
             _error(prog, "interrupted")

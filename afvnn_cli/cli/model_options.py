@@ -61,8 +61,10 @@ def model_options(f: Callable[..., Any]) -> Callable[..., Any]:
         assignments = kwargs.pop("assignments")
         names = kwargs["model_names"]
         for m, path in files.items():
-            if path and m not in names and m != PRIMARY:
-                raise click.UsageError(f"--{m}-params needs --model {m} (or {PRIMARY},{m})")
+            if path and m not in names:  # it would be silently ignored
+                option = "--params" if m == PRIMARY else f"--{m}-params"
+                pair = ",".join(dict.fromkeys([PRIMARY, m, *names]))
+                raise click.UsageError(f"{option} needs --model {m} (or {pair})")
         kwargs["tables"] = resolve_tables(names, files, assignments)
         return f(*args, **kwargs)
 

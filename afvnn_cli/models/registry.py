@@ -80,13 +80,14 @@ def resolve_tables(names: Sequence[str], files: Mapping[str, str | Path | None] 
     then the ``KEY=VALUE`` assignments: ``tau=0.3`` (or ``afvnn.tau=0.3``) sets
     the primary model's ``tau``, ``lgmd.T_s=0.8`` the LGMD table's ``T_s``.
 
-    >>> resolve_tables(["lgmd"], assignments=["tau=0.3", "lgmd.T_s=0.8"])["lgmd"].T_s
+    >>> resolve_tables(["lgmd"], assignments=["lgmd.T_s=0.8"])["lgmd"].T_s
     0.8
 
     Raises
     ------
     ParamError
-        A bad file, key or value, or a key of a model that is not run.
+        A bad file, key or value, or a key of a model that is not run (a bare key
+        when ``primary`` is not among ``names``: it would be silently ignored).
     """
     wanted = list(dict.fromkeys([primary, *names]))
     files = files or {}
@@ -98,10 +99,14 @@ def resolve_tables(names: Sequence[str], files: Mapping[str, str | Path | None] 
         model, dot, short = key.partition(".")
         if not dot:
             model, short = primary, key
+            if model not in names:
+                hint = f"; {names[0]}'s keys are {names[0]}.KEY" if names else ""
+                raise ParamError(f"--set {key}: a bare key is {primary}'s, and {primary} is "
+                                 f"not run (--model {','.join(names)}){hint}")
         elif model not in MODELS:
             raise ParamError(f"--set {key}: unknown model {model!r}; choose from "
                              f"{', '.join(MODELS)}")
-        elif model not in changes:
+        elif model not in names:
             raise ParamError(f"--set {key}: model {model} is not run (--model "
                              f"{','.join([*names, model])})")
         changes[model][short] = value
