@@ -57,8 +57,9 @@ def test_sixty_fps_is_the_same_approach_with_twice_the_frames() -> None:
         assert np.abs(frame.astype(int) - fast[2 * n]).max() <= 1, n
 
 
-def test_suite_pairs_have_contact_and_start_frames_two_to_one() -> None:
-    by_stem = {e.stem: e for e in SUITES["approach"]}
+@pytest.mark.parametrize("name", ["approach", "robot"])
+def test_suite_pairs_have_contact_and_start_frames_two_to_one(name: str) -> None:
+    by_stem = {e.stem: e for e in SUITES[name]}
     pairs = 0
     for stem, e30 in by_stem.items():
         if not stem.endswith("_30fps"):
@@ -75,7 +76,7 @@ def test_suite_pairs_have_contact_and_start_frames_two_to_one() -> None:
             assert abs(b60 - 2 * b30) <= 1 and abs(a60 - 2 * a30) <= 1
             assert 5 <= b30 - a30 + 1 <= 30  # small until the last few frames
         pairs += 1
-    assert pairs == len(by_stem) // 2 >= 15
+    assert pairs == len(by_stem) // 2 >= 5
 
 
 @pytest.mark.parametrize("fps", [30.0, 60.0])
@@ -171,7 +172,7 @@ def test_every_suite_entry_builds_and_stems_are_unique() -> None:
         assert len(set(stems)) == len(stems), name
         for e in entries:
             render(e.scenario, size=e.size, frames=e.frames, fps=e.fps, **e.params)
-    assert suite("all") == SUITES["classic"] + SUITES["approach"]
+    assert suite("all") == SUITES["classic"] + SUITES["approach"] + SUITES["robot"]
 
 
 def test_cli_suite_writes_each_clip_at_its_own_fps_and_size(tmp_path: Path,
@@ -231,3 +232,16 @@ def test_band_is_the_share_of_the_footprint_inside_the_bands(z: float, width_z: 
                                                              expected: float) -> None:
     got = band(np.float32([z]), np.float32([width_z]), 9.0, 3.0)
     assert got[0] == pytest.approx(expected, abs=1e-4)
+
+
+@pytest.mark.parametrize("speed,fps", [(15.0, 30.0), (10.0, 60.0), (0.8, 30.0)])
+def test_ego_obstacle_is_in_view_on_its_contact_frame(speed: float, fps: float) -> None:
+    # However close the last frame before contact brings it (0.17 m at 10 m/s and
+    # 60 fps, 2.7 cm at 0.8 m/s), the obstacle is still drawn there.
+    kwargs = {"size": (64, 48), "frames": 6, "fps": fps, "seed": 1, "speed": speed, **STILL}
+    cruise = frames_of("ego-cruise", **kwargs)
+    stream, [(_, end)] = render("ego-approach", contact_s=5.5 / fps, object_speed=0.0,
+                                **kwargs)
+    approach = list(stream)
+    assert end == 5
+    assert approach[end][24, 32] != cruise[end][24, 32]

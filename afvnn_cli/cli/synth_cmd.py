@@ -103,7 +103,8 @@ def synth(outdir: str | None, names: tuple[str, ...], stem: str | None, seed: in
     frame (ttc-* and ego-* scenarios: where the image edge's speed reaches
     label_speed); negatives get an empty row. labels.csv is merged with an existing
     one. --suite approach renders the constant-speed approaches and their negatives
-    at 30 and 60 fps; --suite all adds the classic scenarios. See docs/stimuli.md.
+    at 30 and 60 fps, --suite robot the same for a ground robot's low camera, --suite
+    all both and the classic scenarios. See docs/stimuli.md.
     """
     if list_:
         print_list()

@@ -235,7 +235,7 @@ def _draw_obstacle(image: np.ndarray, p: Obstacle, clip: Clip, xx: np.ndarray,
     # World (x_offset, depth) in the turned camera's frame.
     x_cam = p.x_offset * math.cos(yaw) - depth * math.sin(yaw)
     z_cam = p.x_offset * math.sin(yaw) + depth * math.cos(yaw)
-    if z_cam < 0.2:
+    if z_cam < 1e-3:  # at or behind the camera
         return image
     cx = (clip.width - 1) / 2 + f * x_cam / z_cam
     y_h = p.horizon * clip.height

@@ -2,8 +2,9 @@
 
 ``approach`` holds the constant-speed approaches of issue 14 and their negatives at
 320x240, each at 30 and 60 fps over the same 3 s (the same physical motion, so the
-60 fps clip has twice the frames); ``classic`` is every original scenario at the
-``afvnn synth`` defaults; ``all`` is both. See ``docs/stimuli.md``.
+60 fps clip has twice the frames); ``robot`` the same for a ground robot's low
+camera in a corridor; ``classic`` is every original scenario at the ``afvnn synth``
+defaults; ``all`` is the three. See ``docs/stimuli.md``.
 """
 
 from __future__ import annotations
@@ -59,20 +60,46 @@ _APPROACH: tuple[tuple[str, str, Mapping[str, Any]], ...] = (
     ("ego_pan", "ego-cruise", {"speed": 0.0, "yaw_rate": 15.0}),
 )
 
+# A ground robot's low camera (0.2 m) in a corridor, the street scaled down: floor
+# tape for lane lines, a skirting strip, walls with door frames.
+_ROOM = {"speed": 1.2, "cam_height": 0.2, "wall": 1.0, "wall_height": 2.4,
+         "lane_half": 0.45, "road_half": 0.85, "post_spacing": 1.5, "texture_tile": 0.8,
+         "haze": 15.0, "ground_level": 120.0, "ground_contrast": 25.0,
+         "pavement_level": 70.0, "marking_level": 200.0, "facade_level": 170.0,
+         "facade_contrast": 20.0, "post_level": 110.0, "sky_level": 230.0, "shake": 0.003}
+_POST = {"object_size": 0.08, "object_height": 0.3, "object_speed": 0.0,
+         "object_level": 40.0, "window_level": 190.0}
+
+_ROBOT: tuple[tuple[str, str, Mapping[str, Any]], ...] = (
+    ("robot_obstacle", "ego-approach", {**_ROOM, **_POST}),
+    ("robot_oncoming", "ego-approach", {**_ROOM, **_POST, "speed": 0.6,
+                                        "object_speed": 1.0}),
+    ("robot_cruise", "ego-cruise", _ROOM),
+    ("robot_pass", "ego-near-miss", {**_ROOM, **_POST, "x_offset": 0.3}),
+    ("robot_spin", "ego-cruise", {**_ROOM, "speed": 0.0, "yaw_rate": 30.0}),
+)
+
 _CLASSIC = ("looming", "looming-bright", "ground-approach", "car-approach", "receding",
             "translation-far", "translation-near", "crossing-walker", "static-noise",
             "flicker", "pan")
 
-APPROACH = tuple(
-    Entry(f"{stem}_{fps:g}fps", name, APPROACH_SIZE, fps, round(APPROACH_SECONDS * fps),
-          params)
-    for stem, name, params in _APPROACH for fps in APPROACH_FPS)
+
+
+def _timed(settings: tuple[tuple[str, str, Mapping[str, Any]], ...]) -> tuple[Entry, ...]:
+    return tuple(Entry(f"{stem}_{fps:g}fps", name, APPROACH_SIZE, fps,
+                       round(APPROACH_SECONDS * fps), params)
+                 for stem, name, params in settings for fps in APPROACH_FPS)
+
+
+APPROACH = _timed(_APPROACH)
+ROBOT = _timed(_ROBOT)
 CLASSIC = tuple(Entry(name, name, (256, 256), 25.0, 80) for name in _CLASSIC)
 
 SUITES: dict[str, tuple[Entry, ...]] = {
     "approach": APPROACH,
+    "robot": ROBOT,
     "classic": CLASSIC,
-    "all": CLASSIC + APPROACH,
+    "all": CLASSIC + APPROACH + ROBOT,
 }
 
 
