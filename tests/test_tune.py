@@ -83,6 +83,20 @@ def test_space_yaml_narrows_and_fixes() -> None:
     assert only.keys() == ["l", "tau"]
 
 
+def test_cross_field_rules_are_repaired_on_the_searched_side() -> None:
+    space = build_space("afvnn", Params, Params())
+    t = space.table(Params(), {"N_p": 9, "S_p": 4, "lambda": 0.19, "l": 8})
+    assert (t.N_p, t.S_p, t.l) == (4, 4, 8) and t.lam == pytest.approx(0.95 / 8)
+    fixed = build_space("afvnn", Params, Params(), {"fixed": {"N_p": 6, "lambda": 0.3}})
+    t = fixed.table(Params(), {"S_p": 4, "l": 5})
+    assert (t.N_p, t.S_p, t.l) == (6, 6, 3)  # 0.3 * 3 < 1 <= 0.3 * 4
+    lgmd = build_space("lgmd", LgmdParams, LgmdParams()).table(LgmdParams(),
+                                                              {"n_sp": 7, "n_ts": 5})
+    assert (lgmd.n_sp, lgmd.n_ts) == (5, 5)
+    unchanged = space.table(Params(), {"N_p": 3, "S_p": 4})
+    assert (unchanged.N_p, unchanged.S_p) == (3, 4)
+
+
 @pytest.mark.parametrize("spec, needle", [
     ({"nope": [1, 2]}, "unknown afvnn parameter 'nope'"),
     ({"tau": [0.1, 0.9]}, "tau"),             # above the table's bound 0.5

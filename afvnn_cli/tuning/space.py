@@ -24,7 +24,7 @@ A ``--space`` YAML narrows the space (``docs/evaluation.md``, *The search space*
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
@@ -45,6 +45,38 @@ RANGES: dict[str, dict[str, Any]] = {
     "lambda": {"low": 0.0, "high": 0.19},
     # Eq. (6'): the paper's l = 5; beyond 10 frames lambda*l < 1 leaves lambda little room.
     "l": {"low": 1, "high": 10},
+}
+
+
+Repair = Callable[[Mapping[str, Any], Collection[str]], dict[str, Any]]
+
+
+def _at_most(small: str, large: str) -> Repair:
+    """``small <= large``: the searched side moves to the other's value."""
+    def repair(v: Mapping[str, Any], searched: Collection[str]) -> dict[str, Any]:
+        if v[small] <= v[large]:
+            return {}
+        return {small: v[large]} if small in searched else {large: v[small]}
+    return repair
+
+
+def _lambda_l(v: Mapping[str, Any], searched: Collection[str]) -> dict[str, Any]:
+    """Eq. (6'): lambda * l < 1; lambda moves to 0.95 / l, or l to the largest valid."""
+    lam, l = v["lambda"], v["l"]
+    if lam * l < 1:
+        return {}
+    if "lambda" in searched:
+        return {"lambda": 0.95 / l}
+    return {"l": max(1, math.ceil(1 / lam) - 1)} if lam < 1 else {}
+
+
+#: Cross-field rules of each model's table that a search would often break (a third of
+#: the trials of the default space), so a searched value that breaks one is moved to the
+#: nearest valid value instead; the same values always give the same table. Other rules
+#: make a trial invalid: it scores below every valid one.
+REPAIRS: dict[str, tuple[Repair, ...]] = {
+    "afvnn": (_at_most("N_p", "S_p"), _lambda_l),
+    "lgmd": (_at_most("n_sp", "n_ts"),),
 }
 
 
@@ -89,12 +121,20 @@ class SearchSpace:
     def table(self, start: ParamTable, values: Mapping[str, Any]) -> ParamTable:
         """``start`` with the fixed values and then ``values`` applied, validated.
 
+        A searched value that breaks a cross-field rule of :data:`REPAIRS` is moved
+        to the nearest valid one (the same values always give the same table).
+
         Raises
         ------
         ParamError
-            The combination breaks a cross-field rule (say, N_p > S_p).
+            The combination breaks another cross-field rule.
         """
         merged = {**dict(self.fixed), **values}
+        current = {**start.to_dict(), **merged}
+        for repair in REPAIRS.get(self.model, ()):
+            fix = repair(current, values)
+            merged.update(fix)
+            current.update(fix)
         return from_mapping(merged, base=start)
 
     def to_json(self) -> dict[str, Any]:
