@@ -1,8 +1,10 @@
 """afvnn: collision detection with the fly-inspired AFVNN/AVCDM network (Zhang, Yue & Zhang 2015).
 
->>> import afvnn_cli
->>> df = afvnn_cli.detect("sample_videos/looming_disc.mp4")   # doctest: +SKIP
->>> afvnn_cli.collision_regions(df)                            # doctest: +SKIP
+From a checkout (the sample videos are not installed)::
+
+    import afvnn_cli
+    df = afvnn_cli.detect("sample_videos/looming_disc.mp4")
+    afvnn_cli.collision_regions(df)          # [(start, end), ...]
 """
 
 import os

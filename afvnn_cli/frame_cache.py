@@ -14,9 +14,10 @@ replaced, never trusted. Uncompressed because reading it back then costs
 ~15 ms of CPU per 1,000 frames against ~85 ms for ``savez_compressed``, at
 twice the disk (16 KiB per 128x128 frame).
 
->>> clip = load_frames("sample_videos/looming_disc.mp4", cache_dir="/tmp/frames")  # doctest: +SKIP
->>> clip.frames.shape, clip.fps                                                     # doctest: +SKIP
-((150, 128, 128), 25.0)
+Example, from a checkout::
+
+    clip = load_frames("sample_videos/looming_disc.mp4", cache_dir="/tmp/frames")
+    clip.frames.shape, clip.fps                    # ((150, 128, 128), 25.0)
 """
 
 from __future__ import annotations

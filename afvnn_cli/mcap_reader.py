@@ -1,8 +1,9 @@
 """Read an afvnn MCAP back: the per-frame table and the run's metadata.
 
->>> df = read_mcap("out/clip.mcap")              # doctest: +SKIP
->>> read_mcap_metadata("out/clip.mcap")["fps"]    # doctest: +SKIP
-25.0
+Example (an MCAP written by ``afvnn detect clip.mp4 --mcap out/clip.mcap``)::
+
+    df = read_mcap("out/clip.mcap")                # the CSV's columns
+    read_mcap_metadata("out/clip.mcap")["fps"]     # 25.0
 """
 
 from __future__ import annotations

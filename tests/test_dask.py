@@ -8,13 +8,15 @@ from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
 
-import distributed
 import pytest
 from test_batch import _invoke, _without_timing, folder  # noqa: F401  (folder is a fixture)
 
 from afvnn_cli.batch import VideoTask
 from afvnn_cli.executors import _dask_result, run_dask
 from afvnn_cli.params import Params
+
+# An optional extra (afvnn[dask]): without it the module is skipped, not an error.
+distributed = pytest.importorskip("distributed")
 
 
 def _json(videos: Path, tmp_path: Path, name: str, *args: str) -> dict[str, Any]:
