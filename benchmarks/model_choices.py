@@ -128,7 +128,7 @@ def potentials(clips: list) -> None:
 def directions() -> None:
     """Share of frames whose direction lies within 45 degrees of a translating bar's."""
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-    from conftest import bar_frames
+    from helpers import bar_frames
 
     print("\n| reading | frames within 45 deg of the bar's motion (8 directions) |")
     print("|---|---|")

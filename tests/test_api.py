@@ -9,7 +9,7 @@ import cv2
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import ground_approach_frames, write_video
+from helpers import ground_approach_frames, write_video
 
 import afvnn_cli
 from afvnn_cli.models import make_model

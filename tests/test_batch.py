@@ -6,56 +6,18 @@ import csv
 import json
 import xml.etree.ElementTree as ET
 from pathlib import Path
-from typing import Any
 
 import cv2
 import numpy as np
 import pytest
-from click.testing import CliRunner, Result
-from conftest import ground_approach_frames, looming_frames, write_video
+from click.testing import CliRunner
+from helpers import invoke_batch, looming_frames, without_timing, write_labels_csv, write_video
 
 from afvnn_cli.batch import find_videos, match_labels
 from afvnn_cli.cli.main import cli
 from afvnn_cli.errors import LabelsError
 from afvnn_cli.labels import read_labels
 from afvnn_cli.outputs import output_stems
-
-# Per-run fields that legitimately differ between two identical evaluations.
-TIMING = ("seconds", "created", "jobs", "command")
-
-
-def _invoke(*args: str) -> Result:
-    return CliRunner().invoke(cli, ["batch", *args])
-
-
-def _labels(path: Path, rows: list[tuple[str, Any, Any]]) -> Path:
-    with path.open("w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["video", "start_frame", "end_frame", "notes"])
-        for video, a, b in rows:
-            w.writerow([video, a, b, "ignored, with a comma"])
-    return path
-
-
-@pytest.fixture
-def folder(tmp_path: Path) -> Path:
-    """approach.avi (labelled 40-50), nested/loom.AVI (labelled 30-39), still.avi (negative)."""
-    d = tmp_path / "videos"
-    (d / "nested").mkdir(parents=True)
-    write_video(d / "approach.avi", ground_approach_frames(60, contact=50))
-    write_video(d / "nested" / "loom.AVI", looming_frames(40))
-    write_video(d / "still.avi", [np.full((128, 128), 120, np.uint8)] * 20)
-    (d / "notes.txt").write_text("not a video")
-    _labels(tmp_path / "labels.csv",
-            [("approach.avi", 40, 50), ("loom.AVI", 30, 39), ("still.avi", "", "")])
-    return d
-
-
-def _without_timing(doc: dict[str, Any]) -> dict[str, Any]:
-    doc = {k: v for k, v in doc.items() if k not in TIMING}
-    doc["videos"] = [{k: v for k, v in video.items() if k != "seconds"}
-                     for video in doc["videos"]]
-    return doc
 
 
 def test_find_videos_recursive_case_insensitive_sorted(folder: Path) -> None:
@@ -93,11 +55,11 @@ def test_serial_and_parallel_give_the_same_results(folder: Path, tmp_path: Path)
     docs = []
     for jobs in ("1", "2"):
         out = tmp_path / f"r{jobs}.json"
-        res = _invoke(str(folder), "--labels", str(tmp_path / "labels.csv"), "--jobs", jobs,
+        res = invoke_batch(str(folder), "--labels", str(tmp_path / "labels.csv"), "--jobs", jobs,
                       "--json", str(out), "--quiet")
         assert res.exit_code == 0, res.output
         docs.append(json.loads(out.read_text()))
-    assert _without_timing(docs[0]) == _without_timing(docs[1])
+    assert without_timing(docs[0]) == without_timing(docs[1])
     doc = docs[0]
     assert [v["name"] for v in doc["videos"]] == ["approach.avi", "nested/loom.AVI", "still.avi"]
     assert [v["frames"] for v in doc["videos"]] == [60, 40, 20]
@@ -114,7 +76,7 @@ def test_corrupt_video_is_an_error_row_and_the_rest_go_on(folder: Path, tmp_path
     with (tmp_path / "labels.csv").open("a") as f:
         f.write("corrupt.mp4,5,9,\nmissing.avi,,,\n")
     paths = {k: tmp_path / f"r.{k}" for k in ("json", "xml", "md")}
-    res = _invoke(str(folder), "--labels", str(tmp_path / "labels.csv"), "--jobs", "2",
+    res = invoke_batch(str(folder), "--labels", str(tmp_path / "labels.csv"), "--jobs", "2",
                   "--json", str(paths["json"]), "--junit", str(paths["xml"]),
                   "--markdown", str(paths["md"]), "--quiet")
     assert res.exit_code == 1
@@ -131,9 +93,9 @@ def test_corrupt_video_is_an_error_row_and_the_rest_go_on(folder: Path, tmp_path
 
 
 def test_unlabelled_video_is_run_not_scored(folder: Path, tmp_path: Path) -> None:
-    labels = _labels(tmp_path / "some.csv", [("still.avi", "", "")])
+    labels = write_labels_csv(tmp_path / "some.csv", [("still.avi", "", "")])
     out = tmp_path / "r.json"
-    res = _invoke(str(folder), "--labels", str(labels), "--json", str(out), "--jobs", "1",
+    res = invoke_batch(str(folder), "--labels", str(labels), "--json", str(out), "--jobs", "1",
                   "--quiet")
     assert res.exit_code == 0, res.output
     doc = json.loads(out.read_text())
@@ -144,7 +106,7 @@ def test_unlabelled_video_is_run_not_scored(folder: Path, tmp_path: Path) -> Non
 
 def test_per_video_outputs(folder: Path, tmp_path: Path) -> None:
     out = tmp_path / "out"
-    res = _invoke(str(folder), "--labels", str(tmp_path / "labels.csv"), "--out", str(out),
+    res = invoke_batch(str(folder), "--labels", str(tmp_path / "labels.csv"), "--out", str(out),
                   "--csv", "--mcap", "--plot", "--jobs", "1", "--json", str(tmp_path / "r.json"),
                   "--quiet")
     assert res.exit_code == 0, res.output
@@ -162,9 +124,9 @@ def test_per_video_outputs(folder: Path, tmp_path: Path) -> None:
 def test_baseline_gate(folder: Path, tmp_path: Path) -> None:
     labels = str(tmp_path / "labels.csv")
     base = tmp_path / "base.json"
-    assert _invoke(str(folder), "--labels", labels, "--json", str(base), "--jobs", "1",
+    assert invoke_batch(str(folder), "--labels", labels, "--json", str(base), "--jobs", "1",
                    "--quiet").exit_code == 0
-    held = _invoke(str(folder), "--labels", labels, "--baseline", str(base), "--jobs", "1",
+    held = invoke_batch(str(folder), "--labels", labels, "--baseline", str(base), "--jobs", "1",
                    "--quiet")
     assert held.exit_code == 0 and "no regression" in held.stderr
     # A baseline in which loom scored higher than it does now: a drop, exit 1.
@@ -174,7 +136,7 @@ def test_baseline_gate(folder: Path, tmp_path: Path) -> None:
     loom["models"]["afvnn"]["metrics"]["success"] = now_success + 0.5
     better = tmp_path / "better.json"
     better.write_text(json.dumps(doc))
-    worse = _invoke(str(folder), "--labels", labels, "--baseline", str(better), "--jobs", "1",
+    worse = invoke_batch(str(folder), "--labels", labels, "--baseline", str(better), "--jobs", "1",
                     "--quiet")
     assert worse.exit_code == 1
     assert f"regression: nested/loom.AVI: success {100 * (now_success + 0.5):.0f} %" in worse.stderr
@@ -196,13 +158,13 @@ def test_usage_and_input_errors_exit_2(folder: Path, tmp_path: Path, setup: str,
     elif setup == "bad_labels":
         labels.write_text("video,start_frame\na.avi,1\n")
     elif setup == "no_match":
-        _labels(labels, [("other.avi", 1, 2)])
+        write_labels_csv(labels, [("other.avi", 1, 2)])
     elif setup == "outputs_without_out":
         args.append("--csv")
     else:
         (tmp_path / "b.json").write_text("{")
         args += ["--baseline", str(tmp_path / "b.json")]
-    res = _invoke(*args)
+    res = invoke_batch(*args)
     assert res.exit_code == 2
     assert message in res.stderr and "Traceback" not in res.stderr
 
@@ -210,7 +172,7 @@ def test_usage_and_input_errors_exit_2(folder: Path, tmp_path: Path, setup: str,
 def test_report_renders_saved_results(folder: Path, tmp_path: Path) -> None:
     saved = tmp_path / "r.json"
     md1, md2, xml2 = tmp_path / "a.md", tmp_path / "b.md", tmp_path / "b.xml"
-    assert _invoke(str(folder), "--labels", str(tmp_path / "labels.csv"), "--json", str(saved),
+    assert invoke_batch(str(folder), "--labels", str(tmp_path / "labels.csv"), "--json", str(saved),
                    "--markdown", str(md1), "--jobs", "1", "--quiet").exit_code == 0
     res = CliRunner().invoke(cli, ["report", str(saved), "--markdown", str(md2),
                                    "--junit", str(xml2), "--quiet"])
@@ -236,7 +198,7 @@ def test_real_clips(real_clips: Path, tmp_path: Path) -> None:
     with (tmp_path / "two.csv").open("w", newline="", encoding="utf-8") as f:
         csv.writer(f).writerows([rows[0], *(r for r in rows[1:] if r[0] in (pos, neg))])
     out = tmp_path / "r.json"
-    res = _invoke(str(d), "--labels", str(tmp_path / "two.csv"), "--json", str(out),
+    res = invoke_batch(str(d), "--labels", str(tmp_path / "two.csv"), "--json", str(out),
                   "--jobs", "1", "--quiet")
     assert res.exit_code == 0, res.output
     doc = json.loads(out.read_text())

@@ -9,7 +9,7 @@ from typing import Any
 
 import pytest
 from click.testing import CliRunner
-from test_batch import _invoke, folder  # noqa: F401  (folder is a fixture)
+from helpers import invoke_batch
 
 import afvnn_cli.pipeline
 from afvnn_cli.cli.main import cli
@@ -23,7 +23,7 @@ NAMES = ["approach.avi", "nested/loom.AVI", "still.avi"]
 
 def _batch(videos: Path, tmp_path: Path, tag: str, *args: str) -> dict[str, Any]:
     out = tmp_path / f"{tag}.json"
-    res = _invoke(str(videos), "--labels", str(tmp_path / "labels.csv"), "--jobs", "1",
+    res = invoke_batch(str(videos), "--labels", str(tmp_path / "labels.csv"), "--jobs", "1",
                   "--json", str(out), "--quiet", "--out", str(tmp_path / tag), "--csv", *args)
     assert res.exit_code == 0, res.output
     return json.loads(out.read_text())
@@ -43,7 +43,7 @@ def decodes(monkeypatch: pytest.MonkeyPatch) -> list[str]:
     return opened
 
 
-def test_one_decode_equals_separate_batches(folder: Path, tmp_path: Path,  # noqa: F811
+def test_one_decode_equals_separate_batches(folder: Path, tmp_path: Path,
                                             decodes: list[str]) -> None:
     both = _batch(folder, tmp_path, "both", "--model", "afvnn,lgmd")
     assert sorted(decodes) == ["approach.avi", "loom.AVI", "still.avi"]  # once each
@@ -67,9 +67,9 @@ def test_one_decode_equals_separate_batches(folder: Path, tmp_path: Path,  # noq
             != [v["models"]["lgmd"] for v in both["videos"]])
 
 
-def test_side_by_side_reports(folder: Path, tmp_path: Path) -> None:  # noqa: F811
+def test_side_by_side_reports(folder: Path, tmp_path: Path) -> None:
     md, xml, saved = tmp_path / "r.md", tmp_path / "r.xml", tmp_path / "r.json"
-    res = _invoke(str(folder), "--labels", str(tmp_path / "labels.csv"), "--jobs", "1",
+    res = invoke_batch(str(folder), "--labels", str(tmp_path / "labels.csv"), "--jobs", "1",
                   "--model", "afvnn,lgmd", "--json", str(saved), "--markdown", str(md),
                   "--junit", str(xml), "--out", str(tmp_path / "o"), "--plot")
     assert res.exit_code == 0, res.output
@@ -102,10 +102,10 @@ def test_side_by_side_reports(folder: Path, tmp_path: Path) -> None:  # noqa: F8
     assert again.read_text() == md.read_text()
 
 
-def test_baseline_gate_per_model(folder: Path, tmp_path: Path) -> None:  # noqa: F811
+def test_baseline_gate_per_model(folder: Path, tmp_path: Path) -> None:
     labels = str(tmp_path / "labels.csv")
     base = tmp_path / "base.json"
-    assert _invoke(str(folder), "--labels", labels, "--json", str(base), "--jobs", "1",
+    assert invoke_batch(str(folder), "--labels", labels, "--json", str(base), "--jobs", "1",
                    "--model", "afvnn,lgmd", "--quiet").exit_code == 0
     doc = json.loads(base.read_text())
     assert regressions(Document.from_json(doc), Document.from_json(doc)) == []
@@ -114,7 +114,7 @@ def test_baseline_gate_per_model(folder: Path, tmp_path: Path) -> None:  # noqa:
     loom["success"] += 0.5
     better = tmp_path / "better.json"
     better.write_text(json.dumps(doc))
-    res = _invoke(str(folder), "--labels", labels, "--baseline", str(better), "--jobs", "1",
+    res = invoke_batch(str(folder), "--labels", labels, "--baseline", str(better), "--jobs", "1",
                   "--model", "afvnn,lgmd", "--quiet")
     assert res.exit_code == 1
     lines = [line for line in res.stderr.splitlines() if "regression:" in line]

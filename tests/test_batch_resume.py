@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from test_batch import _invoke, _without_timing, folder  # noqa: F401  (folder is a fixture)
+from helpers import invoke_batch, without_timing
 
 import afvnn_cli.executors
 from afvnn_cli.batch import VideoResult, VideoTask, evaluate_video
@@ -36,7 +36,7 @@ def runs(monkeypatch: pytest.MonkeyPatch) -> dict[str, Any]:
 
 
 def _run(videos: Path, tmp_path: Path, json_name: str, *args: str) -> Any:
-    return _invoke(str(videos), "--labels", str(tmp_path / "labels.csv"), "--jobs", "1",
+    return invoke_batch(str(videos), "--labels", str(tmp_path / "labels.csv"), "--jobs", "1",
                    "--json", str(tmp_path / json_name), "--out", str(tmp_path / "out"),
                    "--csv", "--quiet", *args)
 
@@ -46,7 +46,7 @@ def _doc(tmp_path: Path, name: str) -> dict[str, Any]:
 
 
 @pytest.mark.parametrize("stop", ["ctrl-c", "crash"])
-def test_resume_completes_an_interrupted_run(folder: Path, tmp_path: Path,  # noqa: F811
+def test_resume_completes_an_interrupted_run(folder: Path, tmp_path: Path,
                                              runs: dict[str, Any], stop: str) -> None:
     assert _run(folder, tmp_path, "full.json").exit_code == 0
     runs["count"].clear()
@@ -75,10 +75,10 @@ def test_resume_completes_an_interrupted_run(folder: Path, tmp_path: Path,  # no
     assert first_csv.stat().st_mtime_ns == mtime  # its outputs were not rewritten
     final = _doc(tmp_path, "r.json")
     assert final["complete"] is True and final["interrupted"] is False
-    assert _without_timing(final) == _without_timing(_doc(tmp_path, "full.json"))
+    assert without_timing(final) == without_timing(_doc(tmp_path, "full.json"))
 
 
-def test_resume_recomputes_what_changed(folder: Path, tmp_path: Path,  # noqa: F811
+def test_resume_recomputes_what_changed(folder: Path, tmp_path: Path,
                                         runs: dict[str, Any]) -> None:
     assert _run(folder, tmp_path, "r.json").exit_code == 0
     runs["count"].clear()
@@ -101,6 +101,6 @@ def test_resume_recomputes_what_changed(folder: Path, tmp_path: Path,  # noqa: F
         assert sum(runs["count"].values()) == 3
 
 
-def test_resume_needs_json(folder: Path, tmp_path: Path) -> None:  # noqa: F811
-    res = _invoke(str(folder), "--labels", str(tmp_path / "labels.csv"), "--resume")
+def test_resume_needs_json(folder: Path, tmp_path: Path) -> None:
+    res = invoke_batch(str(folder), "--labels", str(tmp_path / "labels.csv"), "--resume")
     assert res.exit_code == 2 and "--resume needs --json" in res.stderr

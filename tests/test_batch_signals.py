@@ -11,7 +11,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import looming_frames, write_video
+from helpers import looming_frames, write_video
 
 
 def _session(sid: int) -> list[int]:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner, Result
-from conftest import ground_approach_frames, write_video
+from helpers import ground_approach_frames, write_video
 
 from afvnn_cli.cli.main import cli
 

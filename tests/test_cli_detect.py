@@ -9,7 +9,7 @@ import sys
 import pandas as pd
 import pytest
 from click.testing import CliRunner
-from conftest import ground_approach_frames, write_video
+from helpers import ground_approach_frames, write_video
 
 import afvnn_cli
 from afvnn_cli.cli.main import cli

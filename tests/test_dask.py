@@ -9,7 +9,7 @@ from types import SimpleNamespace
 from typing import Any
 
 import pytest
-from test_batch import _invoke, _without_timing, folder  # noqa: F401  (folder is a fixture)
+from helpers import invoke_batch, without_timing
 
 from afvnn_cli.batch import VideoTask
 from afvnn_cli.executors import _dask_result, run_dask
@@ -21,26 +21,26 @@ distributed = pytest.importorskip("distributed")
 
 def _json(videos: Path, tmp_path: Path, name: str, *args: str) -> dict[str, Any]:
     out = tmp_path / name
-    res = _invoke(str(videos), "--labels", str(tmp_path / "labels.csv"), "--json", str(out),
+    res = invoke_batch(str(videos), "--labels", str(tmp_path / "labels.csv"), "--json", str(out),
                   "--quiet", *args)
     assert res.exit_code == 1, res.output  # the corrupt video is an error row
     return json.loads(out.read_text())
 
 
-def test_local_and_dask_give_identical_results(folder: Path, tmp_path: Path) -> None:  # noqa: F811
+def test_local_and_dask_give_identical_results(folder: Path, tmp_path: Path) -> None:
     (folder / "corrupt.avi").write_bytes(b"not a video at all" * 40)
     local = _json(folder, tmp_path, "local.json", "--jobs", "1", "--model", "afvnn,lgmd")
     dask = _json(folder, tmp_path, "dask.json", "--jobs", "2", "--model", "afvnn,lgmd",
                  "--executor", "dask")
     assert dask["executor"] == "dask" and local["executor"] == "local"
-    assert ({k: v for k, v in _without_timing(dask).items() if k != "executor"}
-            == {k: v for k, v in _without_timing(local).items() if k != "executor"})
+    assert ({k: v for k, v in without_timing(dask).items() if k != "executor"}
+            == {k: v for k, v in without_timing(local).items() if k != "executor"})
     status = {v["name"]: v["status"] for v in dask["videos"]}
     assert status == {"approach.avi": "ok", "corrupt.avi": "error",
                       "nested/loom.AVI": "ok", "still.avi": "ok"}
 
 
-def test_a_path_a_worker_cannot_open_is_an_error_row(folder: Path) -> None:  # noqa: F811
+def test_a_path_a_worker_cannot_open_is_an_error_row(folder: Path) -> None:
     tasks = [VideoTask("still.avi", str(folder / "still.avi"), {"afvnn": Params()}),
              VideoTask("elsewhere.avi", "/nowhere/on/this/worker/elsewhere.avi",
                        {"afvnn": Params()})]
@@ -68,14 +68,14 @@ def test_a_killed_worker_becomes_error_rows_to_run_again() -> None:
 
 
 def test_without_distributed_dask_exits_2_naming_the_extra(
-        folder: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:  # noqa: F811
+        folder: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setitem(sys.modules, "distributed", None)  # makes `import distributed` fail
-    res = _invoke(str(folder), "--labels", str(tmp_path / "labels.csv"), "--executor", "dask")
+    res = invoke_batch(str(folder), "--labels", str(tmp_path / "labels.csv"), "--executor", "dask")
     assert res.exit_code == 2
     assert "pip install 'afvnn[dask]'" in res.stderr and "Traceback" not in res.stderr
 
 
-def test_scheduler_needs_the_dask_executor(folder: Path, tmp_path: Path) -> None:  # noqa: F811
-    res = _invoke(str(folder), "--labels", str(tmp_path / "labels.csv"),
+def test_scheduler_needs_the_dask_executor(folder: Path, tmp_path: Path) -> None:
+    res = invoke_batch(str(folder), "--labels", str(tmp_path / "labels.csv"),
                   "--scheduler", "tcp://127.0.0.1:8786")
     assert res.exit_code == 2 and "need --executor dask" in res.stderr

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from conftest import ground_approach_frames, looming_frames, write_video
+from helpers import ground_approach_frames, looming_frames, write_video
 from mcap.reader import make_reader
 
 from afvnn_cli.cli.main import cli

@@ -18,7 +18,7 @@ import cv2
 import numpy as np
 import pytest
 from click.testing import CliRunner, Result
-from conftest import ground_approach_frames, looming_frames, write_video
+from helpers import ground_approach_frames, looming_frames, write_video
 
 from afvnn_cli import video_files
 from afvnn_cli.cli.main import cli

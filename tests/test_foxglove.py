@@ -18,8 +18,8 @@ from typing import Any
 
 import pytest
 from click.testing import CliRunner
-from conftest import ground_approach_frames, write_video
 from foxglove_rule import foxglove_errors
+from helpers import ground_approach_frames, write_video
 from mcap.reader import make_reader
 from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap.writer import Writer

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from conftest import ground_approach_frames, looming_frames, write_video
+from helpers import ground_approach_frames, looming_frames, write_video
 
 from afvnn_cli import frame_cache
 from afvnn_cli.cli.main import cli

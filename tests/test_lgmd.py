@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from click.testing import CliRunner
-from conftest import looming_frames
+from helpers import looming_frames
 
 import afvnn_cli
 from afvnn_cli.cli.main import cli

@@ -6,7 +6,7 @@ import warnings
 
 import numpy as np
 import pytest
-from conftest import ground_approach_frames, looming_frames
+from helpers import ground_approach_frames, looming_frames
 from reference.lgmd import OracleLgmdModel
 from reference.lgmd import grouping_layer as oracle_grouping
 

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from conftest import looming_frames, write_video
+from helpers import looming_frames, write_video
 
 from afvnn_cli import video as video_module
 from afvnn_cli.cli.main import cli

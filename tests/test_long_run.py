@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from conftest import looming_frames
+from helpers import looming_frames
 
 import afvnn_cli
 from afvnn_cli.models.afvnn import AFVNNModel

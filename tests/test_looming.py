@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import looming_frames
+from helpers import looming_frames
 
 from afvnn_cli.avcdm.looming import (
     NO_CONTACT,

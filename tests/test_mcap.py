@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from click.testing import CliRunner
-from conftest import looming_frames, write_video
+from helpers import FPS, ScriptedModel, images, looming_frames, scripted_info, write_video
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from jsonschema import Draft202012Validator
@@ -35,47 +35,6 @@ from afvnn_cli.video import Frame
 from afvnn_cli.writers import mcap_writer
 from afvnn_cli.writers.base import RunInfo
 from afvnn_cli.writers.mcap_writer import ALARM_TOPIC, FRAME_TOPIC, SIGNALS_TOPIC, MCAPWriter
-
-FPS = 25.0
-
-
-class ScriptedModel:
-    """AFVNN's columns with values fixed in advance, so alarms and NaNs are known exactly."""
-
-    name = "afvnn"
-    columns = AFVNNModel.columns
-    debug_columns = AFVNNModel.debug_columns
-    style = AFVNNModel.style
-
-    def __init__(self, alarms: list[int], bad: dict[int, float] | None = None):
-        self.alarms, self.bad, self.k = alarms, bad or {}, 0
-        self.params = Params()
-
-    def step(self, frames: np.ndarray) -> dict[str, np.ndarray]:
-        k, self.k = self.k, self.k + 1
-        out: dict[str, np.ndarray] = {}
-        for j, c in enumerate((*self.columns, *self.debug_columns)):
-            # Thirds and sevenths: floats whose decimal repr must round-trip exactly.
-            out[c] = np.array([k / 3 + j / 7 - float(frames.mean()) / 255])
-        for c in ("spike", "direction_ok", "spike_ok", "direction_block"):
-            out[c] = np.array([k % 2], dtype=np.int64)
-        out["alarm"] = np.array([self.alarms[k]], dtype=np.int64)
-        if k in self.bad:
-            out["medulla_sum"] = np.array([self.bad[k]])
-        return out
-
-
-def scripted_info(model: Any, frames: int) -> RunInfo:
-    return RunInfo(source="scripted", fps=FPS, width=32, height=24, frame_count=frames,
-                   model=model.name, params=model.params.to_dict(),
-                   columns=("frame", "time_s", *model.columns),
-                   debug_columns=model.debug_columns, version=afvnn_cli.__version__,
-                   style=model.style)
-
-
-def images(n: int) -> list[np.ndarray]:
-    rng = np.random.default_rng(1)
-    return [rng.integers(0, 256, (24, 32), dtype=np.uint8) for _ in range(n)]
 
 
 def run_scripted(path: Path, alarms: list[int], frames: bool = False,

@@ -6,7 +6,7 @@ import warnings
 
 import numpy as np
 import pytest
-from conftest import bar_frames, ground_approach_frames, looming_frames, run_model
+from helpers import bar_frames, ground_approach_frames, looming_frames, run_model
 
 from afvnn_cli.params import Params
 from afvnn_cli.regions import regions_from_flags

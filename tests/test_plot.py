@@ -9,9 +9,8 @@ import cv2
 import numpy as np
 import pytest
 from click.testing import CliRunner, Result
-from conftest import looming_frames, write_video
+from helpers import FPS, ScriptedModel, images, looming_frames, scripted_info, write_video
 from matplotlib.colors import to_rgb
-from test_mcap import FPS, ScriptedModel, images, scripted_info
 
 from afvnn_cli.cli.detect import score_note
 from afvnn_cli.cli.main import cli

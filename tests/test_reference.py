@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import bar_frames, ground_approach_frames, looming_frames
+from helpers import bar_frames, ground_approach_frames, looming_frames
 from reference.afvnn import ReferenceModel, compare
 
 from afvnn_cli.models.afvnn import AFVNNModel

@@ -12,7 +12,7 @@ import cv2
 import numpy as np
 import pytest
 from click.testing import CliRunner, Result
-from conftest import REAL_CLIPS
+from helpers import REAL_CLIPS
 
 from afvnn_cli.cli.main import cli
 from afvnn_cli.labels import read_labels

@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from click.testing import CliRunner, Result
-from conftest import write_video
+from helpers import write_video
 
 from afvnn_cli.cli.main import cli
 from afvnn_cli.mcap_reader import read_mcap, read_mcap_metadata
