@@ -131,7 +131,7 @@ def test_truncated_avi_keeps_the_frames_before_the_damage(clip: Path, tmp_path: 
     res = invoke("detect", str(cut), "--csv", str(csv_path), "--mcap", str(mcap_path))
     line = error_line(res, 1)
     rows = csv_rows(csv_path)
-    assert 5 < len(rows) < 30
+    assert 5 < len(rows) < 30 and list(rows[0]) == ["frame", "time_s", *AFVNNModel.columns]
     assert line == (f"cut.avi: decoding stopped at frame {len(rows)} of 30 (file truncated or "
                     "corrupt); the frames before it were processed")
     meta = read_mcap_metadata(mcap_path)
@@ -435,6 +435,23 @@ def test_read_only_output_directory(clip: Path, tmp_path: Path, option: str) -> 
 def test_unwritable_out_directory(clip: Path) -> None:
     assert error_line(invoke("detect", str(clip), "--out", "/proc/afvnn-x"), 2) == (
         "cannot create output directory /proc/afvnn-x: No such file or directory")
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["-o", "{tmp}/missing/out"], "parent directory does not exist"),
+    (["--csv", "{tmp}/a", "--mcap", "{tmp}/a"], "the csv and mcap outputs are the same file"),
+    (["--mcap-frames"], "--mcap-frames needs --mcap or --out"),
+    (["--labels", "{tmp}/l.csv"], "--labels is used by the plot"),
+    (["--plot", "{tmp}/nodir/p.png"], "output directory does not exist"),
+])
+def test_bad_output_options_fail_before_decoding(tmp_path: Path, args: list[str],
+                                                 message: str) -> None:
+    video = write_video(tmp_path / "clip.avi", looming_frames(5), FPS)
+    res = CliRunner().invoke(cli, ["detect", str(video), *[a.format(tmp=tmp_path) for a in args]])
+    assert res.exit_code == 2
+    assert message in res.stderr and "Traceback" not in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["clip.avi"]
 
 
 def test_full_disk_mid_run_aborts_every_output(clip: Path, tmp_path: Path,

@@ -7,7 +7,6 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-import pytest
 from click.testing import CliRunner, Result
 from helpers import FPS, ScriptedModel, images, looming_frames, scripted_info, write_video
 from matplotlib.colors import to_rgb
@@ -109,23 +108,6 @@ def test_unknown_video_in_labels_warns_and_plots_without_truth(tmp_path: Path) -
     assert res.exit_code == 0
     assert "warning: clip.avi is not in" in res.stderr
     assert shade_pixels(cv2.imread(str(png_path)), TRUTH_COLOR) < 50
-
-
-@pytest.mark.parametrize(("args", "message"), [
-    (["-o", "{tmp}/missing/out"], "parent directory does not exist"),
-    (["--csv", "{tmp}/a", "--mcap", "{tmp}/a"], "the csv and mcap outputs are the same file"),
-    (["--mcap-frames"], "--mcap-frames needs --mcap or --out"),
-    (["--labels", "{tmp}/l.csv"], "--labels is used by the plot"),
-    (["--plot", "{tmp}/nodir/p.png"], "output directory does not exist"),
-])
-def test_bad_output_options_fail_before_decoding(tmp_path: Path, args: list[str],
-                                                 message: str) -> None:
-    video = write_video(tmp_path / "clip.avi", looming_frames(5), FPS)
-    res = CliRunner().invoke(cli, ["detect", str(video), *[a.format(tmp=tmp_path) for a in args]])
-    assert res.exit_code == 2
-    assert message in res.stderr and "Traceback" not in res.stderr
-    assert len(res.stderr.strip().splitlines()) == 1
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["clip.avi"]
 
 
 def test_created_out_dir_is_removed_when_the_video_fails(tmp_path: Path) -> None:
