@@ -34,6 +34,7 @@ def long_videos(tmp_path: Path) -> Path:
     return d
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("executor", ["local", "dask"])
 def test_sigkill_of_batch_leaves_no_worker(long_videos: Path, tmp_path: Path,
                                            executor: str) -> None:
@@ -72,6 +73,7 @@ def _batch(videos: Path, tmp_path: Path, jobs: str) -> subprocess.Popen[str]:
         text=True, start_new_session=True)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("jobs", "sigints"), [("2", 1), ("2", 2), ("1", 1)])
 def test_ctrl_c_leaves_the_json_and_the_files_agreeing(long_videos: Path, tmp_path: Path,
                                                        jobs: str, sigints: int) -> None:

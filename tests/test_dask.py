@@ -17,6 +17,7 @@ from afvnn_cli.params import Params
 
 # An optional extra (afvnn[dask]): without it the module is skipped, not an error.
 distributed = pytest.importorskip("distributed")
+pytestmark = pytest.mark.slow
 
 
 def _json(videos: Path, tmp_path: Path, name: str, *args: str) -> dict[str, Any]:

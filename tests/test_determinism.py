@@ -46,6 +46,7 @@ def _detect_args(video: Path, out: Path) -> list[str]:
             "--mcap", str(out / "run.mcap"), "--mcap-frames", "--set", "tau=0.3", "-q"]
 
 
+@pytest.mark.slow
 def test_two_runs_in_different_processes_give_identical_outputs(approach: Path,
                                                                 tmp_path: Path) -> None:
     first, second = tmp_path / "a", tmp_path / "b"
@@ -65,6 +66,7 @@ def test_two_runs_in_different_processes_give_identical_outputs(approach: Path,
         assert_same_mcap(first / f"run.{model}.mcap", second / f"run.{model}.mcap")
 
 
+@pytest.mark.slow
 def test_batch_outputs_do_not_depend_on_jobs(tmp_path: Path) -> None:
     videos = tmp_path / "videos"
     (videos / "sub").mkdir(parents=True)

@@ -161,6 +161,7 @@ def test_mp4_without_moov_is_refused(tmp_path: Path) -> None:
     assert error_line(invoke("detect", str(path)), 2) == f"cannot open video: {path}"
 
 
+@pytest.mark.slow
 def test_whole_process_stderr_is_one_line(tmp_path: Path) -> None:
     """Through a real process: OpenCV and FFmpeg add nothing of their own to stderr."""
     path = tmp_path / "noise.mp4"
@@ -474,6 +475,7 @@ def test_full_disk_mid_run_aborts_every_output(clip: Path, tmp_path: Path,
 # --- interruption ---------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_ctrl_c_mid_video_keeps_the_frames_processed(tmp_path: Path) -> None:
     n = 1500
     video = write_video(tmp_path / "long.avi", looming_frames(n, size=64, contact=n - 10), FPS)

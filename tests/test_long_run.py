@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pytest
 from helpers import looming_frames
 
 import afvnn_cli
@@ -28,6 +29,7 @@ from afvnn_cli.video import Frame
 from afvnn_cli.writers.base import RunInfo
 from afvnn_cli.writers.csv_writer import CSVWriter
 
+pytestmark = pytest.mark.slow
 N = 20_000
 SIZE = 64  # a retained 64x64 frame (4 KB) would stand out against the 0.6 KB record
 FPS = 25.0

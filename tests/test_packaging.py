@@ -53,6 +53,7 @@ def test_version_flag(flag: str) -> None:
     assert res.exit_code == 0 and res.output == f"afvnn, version {afvnn_cli.__version__}\n"
 
 
+@pytest.mark.slow
 def test_wheel_ships_the_tables_the_license_and_its_metadata(tmp_path: Path) -> None:
     """A plain ``pip install .`` gets the tables that ``--params NAME`` reads."""
     # Built from a copy of what the wheel is made of: setuptools leaves build/ in the tree.

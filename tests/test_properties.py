@@ -14,6 +14,7 @@ import warnings
 from typing import Any
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -113,6 +114,7 @@ def assert_finite_and_flags(out: dict[str, np.ndarray], flags: tuple[str, ...],
 sizes = st.sampled_from([32, 64])
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(data=st.data(), size=sizes)
 def test_afvnn_is_finite_and_bounded(data: st.DataObject, size: int) -> None:

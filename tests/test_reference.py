@@ -70,12 +70,14 @@ def test_looming_frames_match_reference(name):
     _compare(*_run_both(looming_frames(n=24, size=64, contact=22, r0=2.0), CONFIGS[name]))
 
 
+@pytest.mark.slow
 def test_ground_approach_alarms_match_reference():
     core, ref = _run_both(ground_approach_frames(n=54, contact=50), Params(precision="float64"))
     assert any(r["alarm"] for r in ref), "the stimulus must exercise the alarm"
     _compare(core, ref)
 
 
+@pytest.mark.slow
 def test_expansion_rule_alarms_match_reference():
     # A centred looming disc does not move down: the printed rule never alarms on it,
     # the expansion rule does, so the comparison checks I_E and not only I_D.
@@ -110,6 +112,7 @@ def test_batched_streams_match_one_reference_each():
         _compare(rows, [ref.step(f) for f in frames], stream=i)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("stimulus", ["random", "looming", "ground"])
 def test_default_float32_core_keeps_the_reference_decisions(stimulus):
     frames = {"random": lambda: _random(16, 128, seed=5),

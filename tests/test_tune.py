@@ -244,6 +244,7 @@ def test_cross_validation_never_scores_a_clip_with_a_setting_tuned_on_it(
         assert stored[fold.study_name] == [result.clips[i].name for i in fold.held_out]
 
 
+@pytest.mark.slow
 def test_tuning_is_deterministic_for_a_seed(clips_dir: Path, tmp_path: Path) -> None:
     a, b = tmp_path / "a.yaml", tmp_path / "b.yaml"
     cache = tmp_path / "frames"
@@ -301,6 +302,7 @@ def test_lgmd_is_tuned_in_its_own_table(clips_dir: Path, tmp_path: Path) -> None
     assert invoke_params_validate(out, "--model", "lgmd").exit_code == 0
 
 
+@pytest.mark.slow
 def test_resume_continues_the_studies(clips_dir: Path, tmp_path: Path) -> None:
     out = tmp_path / "r.yaml"
     assert tune(clips_dir, out, "--trials", "2").exit_code == 0
