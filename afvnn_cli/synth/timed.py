@@ -109,22 +109,27 @@ class Object(Textured):
 
 
 @dataclass(frozen=True)
-class TimedLooming(Jitter, Timed, Object):
+class Shown(Jitter, Object):
+    """An object seen by a hand-held camera."""
+
+
+@dataclass(frozen=True)
+class TimedLooming(Timed, Shown):
     """An object approaching at constant speed: tiny until the last frames, then filling."""
 
 
-def _object_frames(p: Object, clip: Clip, rng: np.random.Generator, shake: Jitter,
+def _object_frames(p: Shown, clip: Clip, rng: np.random.Generator,
                    track: Iterator[tuple[float, float, float | None]]) -> Iterator[np.ndarray]:
     """Frames of ``p``'s object at ``(x, y, r)`` in pixels per frame (``r=None``: fills)."""
     bg = textured_background(p, clip, rng)
     xx, yy = grid(clip.width, clip.height)
-    shakes = shake_shifts(rng, shake.shake * clip.side, shake.shake_corr)
+    shakes = shake_shifts(rng, p.shake * clip.side, p.shake_corr)
     for x, y, r in track:
         if r is None:
             image = np.full_like(bg, p.object_level)
         else:
             image = paint(bg.copy(), shape(p.shape, xx, yy, x, y, r), p.object_level)
-        if shake.shake > 0:
+        if p.shake > 0:
             image = shifted(image, next(shakes))
         yield finish(image, rng, p.noise)
 
@@ -135,11 +140,11 @@ def looming_frames(p: TimedLooming, clip: Clip,
     t_c, k = contact_time(p, clip), p.size_1s * clip.side
     x, y = p.cx * (clip.width - 1), p.cy * (clip.height - 1)
     track = ((x, y, image_size(k, t_c, n / clip.fps)) for n in range(clip.frames))
-    return _object_frames(p, clip, rng, p, track)
+    return _object_frames(p, clip, rng, track)
 
 
 @dataclass(frozen=True)
-class TimedReceding(Jitter, Object):
+class TimedReceding(Shown):
     """An object moving away at constant speed: its image shrinks as ``k / (τ0 + t)``."""
 
     size_1s: float = param(0.05, "image half-size when 1 s of its travel away, fraction of "
@@ -154,11 +159,11 @@ def receding_frames(p: TimedReceding, clip: Clip,
     k, tau0 = p.size_1s * clip.side, p.size_1s / p.size_start
     x, y = p.cx * (clip.width - 1), p.cy * (clip.height - 1)
     track = ((x, y, k / (tau0 + n / clip.fps)) for n in range(clip.frames))
-    return _object_frames(p, clip, rng, p, track)
+    return _object_frames(p, clip, rng, track)
 
 
 @dataclass(frozen=True)
-class Passing(Jitter, Object):
+class Passing(Shown):
     """An object on a straight line that misses the camera: a lateral pass or a near miss.
 
     In units of the object's half-size, it starts ``distance`` ahead and ``offset`` to
@@ -210,7 +215,7 @@ def passing_track(p: Passing, clip: Clip) -> Iterator[tuple[float, float, float 
 
 def passing_frames(p: Passing, clip: Clip, rng: np.random.Generator) -> Iterator[np.ndarray]:
     """Frames of :class:`Passing` and :class:`NearMiss`."""
-    return _object_frames(p, clip, rng, p, passing_track(p, clip))
+    return _object_frames(p, clip, rng, passing_track(p, clip))
 
 
 @dataclass(frozen=True)
