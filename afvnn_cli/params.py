@@ -6,6 +6,8 @@ is silent or ambiguous). The YAML loader, the validator, ``afvnn params show``
 and the ``--set`` help of the CLI all read this one table. Another model's table
 (e.g. :class:`~afvnn_cli.models.lgmd_params.LgmdParams`) is a frozen dataclass
 deriving from :class:`ParamTable` with ``_p`` fields; pass its class as ``cls``.
+The field machinery itself is :mod:`afvnn_cli.table`, shared with the stimulus
+scenarios' tables.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -22,33 +24,10 @@ import yaml
 from afvnn_cli.avcdm.alarm import AlarmRule
 from afvnn_cli.errors import ParamError
 from afvnn_cli.limits import count_values, read_bounded, show
+from afvnn_cli.table import bound_violation, bounds_text, entry, fields_by_key, key_of
 
-
-def _p(
-    default: Any,
-    help: str,
-    *,
-    source: str = "ours",
-    lo: float | None = None,
-    hi: float | None = None,
-    lo_open: bool = False,
-    hi_open: bool = False,
-    choices: tuple[Any, ...] | None = None,
-    key: str | None = None,
-) -> Any:
-    meta = {
-        "help": help,
-        "source": source,
-        "lo": lo,
-        "hi": hi,
-        "lo_open": lo_open,
-        "hi_open": hi_open,
-        "choices": choices,
-        "key": key,
-    }
-    if isinstance(default, list):
-        return field(default_factory=lambda: [list(r) for r in default], metadata=meta)
-    return field(default=default, metadata=meta)
+#: A field of a table (:func:`afvnn_cli.table.entry`), under the name the tables use.
+_p = entry
 
 
 T = TypeVar("T", bound="ParamTable")
@@ -219,12 +198,7 @@ class Params(ParamTable):
             raise ParamError("parameter 'w_uv': the weights must not sum to zero")
 
 
-def yaml_key(f: dataclasses.Field[Any]) -> str:
-    return f.metadata["key"] or f.name
-
-
-def _fields_by_key(cls: type[ParamTable]) -> dict[str, dataclasses.Field[Any]]:
-    return {yaml_key(f): f for f in fields(cls)}  # type: ignore[arg-type]
+yaml_key = key_of
 
 
 def _check_type(key: str, f: dataclasses.Field[Any], value: Any) -> Any:
@@ -281,13 +255,9 @@ def check_value(f: dataclasses.Field[Any], value: Any) -> Any:
     if meta["choices"] is not None and value not in meta["choices"]:
         allowed = ", ".join(repr(c) for c in meta["choices"])
         raise ParamError(f"parameter '{key}': {show(value)} is not one of {allowed}")
-    lo, hi = meta["lo"], meta["hi"]
-    if lo is not None and (value < lo or (meta["lo_open"] and value == lo)):
-        op = ">" if meta["lo_open"] else ">="
-        raise ParamError(f"parameter '{key}': must be {op} {lo}, got {show(value)}")
-    if hi is not None and (value > hi or (meta["hi_open"] and value == hi)):
-        op = "<" if meta["hi_open"] else "<="
-        raise ParamError(f"parameter '{key}': must be {op} {hi}, got {show(value)}")
+    why = bound_violation(value, meta)
+    if why is not None:
+        raise ParamError(f"parameter '{key}': {why}, got {show(value)}")
     return checked
 
 
@@ -306,7 +276,7 @@ def from_mapping(data: Mapping[str, Any], base: Any = None, cls: type[Any] = Par
     """
     if base is not None:
         cls = type(base)
-    by_key = _fields_by_key(cls)
+    by_key = fields_by_key(cls)
     changes: dict[str, Any] = {}
     for key, value in data.items():
         if key not in by_key:
@@ -415,15 +385,7 @@ def describe(cls: type[Any] = Params) -> list[tuple[str, str, str, str, str]]:
     defaults = cls()
     for f in fields(cls):
         meta = f.metadata
-        if meta["choices"] is not None:
-            bounds = " | ".join(str(c) for c in meta["choices"])
-        elif meta["lo"] is not None or meta["hi"] is not None:
-            lo = "" if meta["lo"] is None else ("(" if meta["lo_open"] else "[") + f"{meta['lo']:g}"
-            hi = "" if meta["hi"] is None else f"{meta['hi']:g}" + (")" if meta["hi_open"] else "]")
-            bounds = f"{lo or '(-inf'}, {hi or 'inf)'}"
-        else:
-            bounds = ""
-        rows.append((yaml_key(f), format_value(getattr(defaults, f.name)), bounds,
+        rows.append((yaml_key(f), format_value(getattr(defaults, f.name)), bounds_text(meta),
                      meta["source"], meta["help"]))
     return rows
 

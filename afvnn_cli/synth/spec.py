@@ -1,6 +1,8 @@
 """Scenario parameters: typed dataclass fields with bounds, help text and string coercion.
 
-Every scenario is a frozen dataclass whose fields are declared with :func:`param`.
+Every scenario is a frozen dataclass whose fields are declared with :func:`param`,
+the typed-table machinery of :mod:`afvnn_cli.table` that the models' parameter
+tables use too.
 The metadata serves the validator, ``afvnn synth --list``, ``--set KEY=VALUE``
 parsing and ``docs/stimuli.md``. Conventions: lengths and positions are fractions
 of the frame's shorter side (so a scene looks the same at any size), times are in
@@ -11,12 +13,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterator, Mapping
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
 
 from afvnn_cli.errors import AfvnnError
+from afvnn_cli.table import bound_violation, bounds_text, entry
 
 
 class SynthError(AfvnnError):
@@ -33,7 +36,7 @@ def param(
     choices: tuple[str, ...] | None = None,
     optional: bool = False,
 ) -> Any:
-    """Declare a scenario parameter.
+    """Declare a scenario parameter (a :func:`afvnn_cli.table.entry`).
 
     Parameters
     ----------
@@ -50,9 +53,7 @@ def param(
     optional
         ``None`` (or the text ``auto``) is allowed and means "derive from the clip".
     """
-    meta = {"help": help, "kind": kind, "lo": lo, "hi": hi, "choices": choices,
-            "optional": optional}
-    return field(default=default, metadata=meta)
+    return entry(default, help, kind=kind, lo=lo, hi=hi, choices=choices, optional=optional)
 
 
 def _parse(text: str, kind: type, key: str) -> Any:
@@ -91,9 +92,8 @@ def _check(value: Any, meta: Mapping[str, Any], key: str) -> Any:
         value = float(value)
         if not math.isfinite(value):
             raise SynthError(f"{key} must be finite, got {value!r}")
-    lo, hi = meta["lo"], meta["hi"]
-    if (lo is not None and value < lo) or (hi is not None and value > hi):
-        raise SynthError(f"{key} must be in [{lo}, {hi}], got {value!r}")
+    if bound_violation(value, meta) is not None:
+        raise SynthError(f"{key} must be in [{meta['lo']}, {meta['hi']}], got {value!r}")
     return value
 
 
@@ -119,11 +119,8 @@ def describe(cls: type) -> list[tuple[str, str, str]]:
     rows = []
     for f in fields(cls):
         meta = f.metadata
-        bounds = ""
-        if meta["choices"]:
-            bounds = f" ({'|'.join(meta['choices'])})"
-        elif meta["lo"] is not None or meta["hi"] is not None:
-            bounds = f" [{meta['lo']}, {meta['hi']}]"
+        text = bounds_text(meta)
+        bounds = f" ({text})" if meta["choices"] else f" {text}" if text else ""
         rows.append((f.name, "auto" if f.default is None else repr(f.default),
                      meta["help"] + bounds))
     return rows
