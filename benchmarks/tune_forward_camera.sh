@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Fit and cross-validate the forward-camera configuration and the LGMD baseline with the same
+# budget and the same folds (docs/evaluation.md, "Forward-camera configuration").
+#
+#   benchmarks/tune_forward_camera.sh [OUTDIR]        (default /tmp/afvnn-tune)
+#
+# Environment: AFVNN_REAL_CLIPS (default ../shared/data/real-clips beside the repository),
+# TRIALS (40), JOBS (2). About 15 min on 2 cores (3.9 s a trial for AFVNN, 1.5 s for LGMD,
+# on the 24 real clips plus the 45-clip suite). The real clips are read in place, never copied.
+set -euo pipefail
+
+here=$(cd "$(dirname "$0")/.." && pwd)
+out=${1:-/tmp/afvnn-tune}
+clips=${AFVNN_REAL_CLIPS:-$here/../shared/data/real-clips}
+trials=${TRIALS:-40}
+jobs=${JOBS:-2}
+mkdir -p "$out"
+
+# A fresh suite each time: 'afvnn synth' merges into an existing labels.csv.
+rm -rf "$out/suite-all"
+afvnn synth "$out/suite-all" --suite all --seed 1 --quiet
+
+cat > "$out/space-forward-camera.yaml" <<'YAML'
+search: [ttc_threshold, ttc_min_level, growth_window, growth_floor, ttc_expansion_gate, ttc_persist]
+ttc_threshold: {low: 0.2, high: 3.0, log: true}
+ttc_min_level: {low: 0.01, high: 2.0, log: true}
+growth_window: [0.1, 0.6]
+growth_floor: {low: 0.005, high: 0.5, log: true}
+ttc_expansion_gate: [-1.0, 0.6]
+ttc_persist: [0.0, 0.3]
+YAML
+
+# Same clips and seed, so the same folds for both models.
+common=(--trials "$trials" --folds 3 --seed 1 --jobs "$jobs" --cache "$out/frames")
+afvnn tune "$clips" "$out/suite-all" --model afvnn --params forward-camera \
+    --space "$out/space-forward-camera.yaml" --keep-tuned "${common[@]}" \
+    --out "$out/forward-camera.yaml" --report "$out/forward-camera.md" \
+    --json "$out/forward-camera.json"
+afvnn tune "$clips" "$out/suite-all" --model lgmd "${common[@]}" \
+    --out "$out/lgmd.yaml" --report "$out/lgmd.md" --json "$out/lgmd.json"
+echo "reports: $out/forward-camera.md $out/lgmd.md"
