@@ -6,15 +6,19 @@
 # summed medulla output gives a time to contact n / g; alarm while it is <= 0.8 s, the view
 # expands and the sum is large enough, for 0.1 s in a row.
 #
-# Evidence (docs/evaluation.md, "Forward-camera configuration"): on the 24 shared real clips
-# plus constant-speed approaches at 30/60 fps and the 11-clip suite,
-#   training (values chosen on all clips):  real 10/12 collisions hit, 2/12 negatives alarmed
-#   cross-validated, 3 folds by clip (Optuna TPE on the training folds, seed 1):
-#                                           real  8/12 hit,             4/12 alarmed
-#   paper default: 5/12 hit, 2/12 alarmed;  LGMD baseline: 9/12 hit, 7/12 alarmed.
+# Evidence (docs/evaluation.md, "Forward-camera configuration"; benchmarks/tune_forward_camera.sh):
+#   afvnn tune REAL-CLIPS SUITE --params forward-camera --space (the six ttc_/growth_ keys)
+#     --trials 40 --folds 3 --seed 1, objective hits (alarm from 10 frames before the labelled
+#     region up to contact) minus the share of non-collisions alarmed, on the 24 shared real
+#     clips and the 45-clip suite (afvnn synth SUITE --suite all --seed 1), 69 clips.
+#   The fit on all clips did not beat this setting (best: trial 0), so it is shipped as is.
+#   cross-validated (held out, pooled):  0.593; real 10/12 collisions hit, 3/12 negatives alarmed
+#   this setting on all clips (training): 0.684; real 10/12 hit,            1/12 alarmed
+#   paper default: real 5/12 hit, 2/12 alarmed. LGMD tuned the same way, cross-validated:
+#   0.371; real 3/12 hit, 2/12 alarmed.
 # Expect the cross-validated figure on footage of your own, not the training one.
 alarm_rule: time-to-contact
-medulla_response: rectified   # |m|: edges of either sign of Eq. (5)'s sum; grows as TTC^-3.5 as steadily
+medulla_response: rectified   # |m|: edges of either sign of Eq. (5)'s sum; grows as TTC^-3.5
 network_rate: reference       # the network steps at reference_fps (30): 60 fps video reads as 30
 repeat_threshold: 0.2         # a repeated frame (15 fps content in a 30 fps file) is skipped
 ttc_threshold: 0.8        # s: alarm while the estimated time to contact is at most this
