@@ -22,15 +22,20 @@ def _session(sid: int) -> list[int]:
             if line.split() and not line.split()[1].startswith("Z")]
 
 
+VIDEOS = 8
+
+
 @pytest.fixture
 def long_videos(tmp_path: Path) -> Path:
     d = tmp_path / "videos"
     d.mkdir()
     frames = looming_frames(300, size=64, contact=290)
-    for i in range(4):
+    # More videos than a 2-worker pool has running or queued at once, so that a Ctrl-C
+    # always leaves some never started.
+    for i in range(VIDEOS):
         write_video(d / f"v{i}.avi", frames)
     (tmp_path / "labels.csv").write_text(
-        "video,start_frame,end_frame\n" + "".join(f"v{i}.avi,280,290\n" for i in range(4)))
+        "video,start_frame,end_frame\n" + "".join(f"v{i}.avi,280,290\n" for i in range(VIDEOS)))
     return d
 
 
@@ -85,7 +90,8 @@ def test_ctrl_c_leaves_the_json_and_the_files_agreeing(long_videos: Path, tmp_pa
         while not list(out.glob(".afvnn-*.tmp")) and time.monotonic() < deadline:
             assert proc.poll() is None, proc.communicate()
             time.sleep(0.02)
-        time.sleep(0.3)
+        # At once: a 64x64 clip takes well under 0.3 s, and the two queued videos must still
+        # be queued when the Ctrl-C comes (a later one raced them on a loaded machine).
         for _ in range(sigints):
             os.killpg(proc.pid, signal.SIGINT)  # a terminal's Ctrl-C reaches the whole group
             time.sleep(0.05)
@@ -98,7 +104,7 @@ def test_ctrl_c_leaves_the_json_and_the_files_agreeing(long_videos: Path, tmp_pa
     reported = {v["name"] for v in doc["videos"] if v["status"] == "ok"}
     on_disk = {p.stem + ".avi" for p in out.glob("*.csv")}
     assert reported == on_disk
-    assert len(reported) < 4  # it was interrupted
+    assert len(reported) < VIDEOS  # it was interrupted
     if sigints == 1 and jobs == "2":
         assert len(reported) >= 2  # the two running videos finished and are reported
     assert not list(out.glob(".afvnn-*")) or sigints == 2  # killed workers: cleaned next run
