@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import shlex
 import stat
@@ -15,6 +16,7 @@ from typing import Any
 
 import click
 import cv2
+from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
@@ -29,7 +31,7 @@ from afvnn_cli.batch import (
     match_labels,
     video_row,
 )
-from afvnn_cli.cli.common import console, err_console, progress_enabled
+from afvnn_cli.cli.common import STDOUT, err_console, out_console, progress_enabled
 from afvnn_cli.cli.model_options import model_options, parameter_files
 from afvnn_cli.errors import (
     EXIT_INTERRUPTED,
@@ -56,15 +58,16 @@ from afvnn_cli.resume import reusable, run_settings
 from afvnn_cli.version import __version__
 
 
-def print_results(doc: Document) -> None:
-    """The per-video table and the totals, on the terminal.
+def print_results(doc: Document, console: Console) -> None:
+    """The per-video table and the totals, on the terminal or into a log.
 
-    With several models only their regions and success are columns (the
-    paper's layout, to fit a terminal); the Markdown report has them all.
+    With several models on a terminal only their regions and success are
+    columns (the paper's layout, to fit); into a pipe or a CI log, where
+    nothing is cropped, every column is kept, as in the Markdown report.
     """
     cols = headers(doc)
     keep = [i for i, h in enumerate(cols)
-            if len(doc.models) == 1 or not h.endswith(_TERMINAL_DROPS)]
+            if len(doc.models) == 1 or not console.is_terminal or not h.endswith(_TERMINAL_DROPS)]
     table = Table(title="afvnn batch results")
     for i in keep:
         table.add_column(cols[i], justify="right" if right_aligned(cols[i]) else "left",
@@ -202,7 +205,7 @@ def _document(entries: list[Entry], results: dict[str, list[VideoResult]],
               help="JUnit XML: one test case per true region and per negative video.")
 @click.option("--markdown", "markdown_path", type=click.Path(dir_okay=False),
               help="Markdown report (also appended to $GITHUB_STEP_SUMMARY when set).")
-@click.option("--json", "json_path", type=click.Path(dir_okay=False),
+@click.option("--json", "json_path", type=click.Path(dir_okay=False, allow_dash=True),
               help="Everything machine-readable, rewritten after every video; input of "
                    "'afvnn report', --baseline and --resume.")
 @click.option("--resume", is_flag=True,
@@ -251,6 +254,12 @@ def batch(ctx: click.Context, folder: str, labels_path: str, out_dir: str | None
     if resume and not json_path:
         raise click.UsageError("--resume needs --json PATH: the results file of the run "
                                "to continue")
+    if resume and json_path == STDOUT:
+        raise click.UsageError("--resume needs --json PATH, a file to read back, not '-'")
+    # --json - prints the document on stdout at the end; the table then goes to stderr.
+    json_stdout = json_path == STDOUT
+    if json_stdout:
+        json_path = None
     baseline = read_json(baseline_path) if baseline_path else None
     for path in (junit_path, markdown_path, json_path):
         if path:
@@ -317,8 +326,10 @@ def batch(ctx: click.Context, folder: str, labels_path: str, out_dir: str | None
         doc = document(final=True, interrupted=interrupted)
         for warning in write_reports(doc, markdown_path, junit_path, json_path):
             click.echo(f"afvnn: warning: {warning}", err=True)
+        if json_stdout:
+            click.echo(json.dumps(doc.to_json(), indent=2, allow_nan=False))
         if not quiet:
-            print_results(doc)
+            print_results(doc, out_console(json_stdout))
         _exit(doc, baseline, interrupted)
 
 
@@ -327,7 +338,8 @@ def _check_clashes(ctx: click.Context, runnable: list[Entry],
     """No report or per-video output may replace an input or another output."""
     p = ctx.params
     per_video = [f for t in tasks for files in t.plan().by_option().values() for f in files]
-    outputs = {"--json": [p["json_path"]], "--markdown": [p["markdown_path"]],
+    json_file = None if p["json_path"] == STDOUT else p["json_path"]
+    outputs = {"--json": [json_file], "--markdown": [p["markdown_path"]],
                "--junit": [p["junit_path"]], "--out": per_video}
     inputs = {"FOLDER": [e.path for e in runnable if e.path is not None],
               "--labels": [p["labels_path"]], "--baseline": [p["baseline_path"]],

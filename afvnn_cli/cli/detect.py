@@ -2,21 +2,26 @@
 
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 from typing import Any
 
 import click
+from rich.console import Console
 from rich.table import Table
 
-from afvnn_cli.cli.common import console, frame_progress, progress_enabled
+from afvnn_cli.atomic import atomic_write, check_writable
+from afvnn_cli.cli.common import STDOUT, frame_progress, out_console, progress_enabled
 from afvnn_cli.cli.model_options import model_options, parameter_files
 from afvnn_cli.errors import EXIT_INTERRUPTED, VideoTruncatedError
+from afvnn_cli.evaluation.document import score_to_dict
 from afvnn_cli.evaluation.metrics import clip_warnings, score_video
 from afvnn_cli.labels import read_labels
 from afvnn_cli.models import build_models
 from afvnn_cli.outputs import Outputs, check_clashes, file_stem, named_paths, output_dir
 from afvnn_cli.pipeline import RunResult, run_models
+from afvnn_cli.version import __version__
 from afvnn_cli.video import describe_source
 from afvnn_cli.writers.plot import Region, TitleNote
 
@@ -26,9 +31,13 @@ def _seconds(result: RunResult, frame: int) -> str:
     return f"{frame / fps:.2f} s" if fps else "-"
 
 
-def print_summary(result: RunResult) -> None:
+def _rate(result: RunResult) -> float | None:
+    return result.frames / result.seconds if result.seconds > 0 else None
+
+
+def print_summary(result: RunResult, console: Console) -> None:
     """Frames, processing speed and collision regions, as a rich table."""
-    rate = result.frames / result.seconds if result.seconds > 0 else float("inf")
+    rate = _rate(result) or float("inf")
     fps = f"{result.info.fps:g}" if result.info.fps else "unknown"
     console.print(
         f"[bold]{result.info.source}[/]: {result.frames} frames (video {fps} fps), "
@@ -47,6 +56,50 @@ def print_summary(result: RunResult) -> None:
         table.add_row(str(i), f"{a}-{b}", f"{_seconds(result, a)} - {_seconds(result, b)}",
                       str(b - a + 1))
     console.print(table)
+
+
+def _time(result: RunResult, frame: int) -> float | None:
+    fps = result.info.fps
+    return round(frame / fps, 6) if fps else None
+
+
+def json_summary(results: list[RunResult], truth: list[Region] | None,
+                 outputs: list[Any]) -> dict[str, Any]:
+    """``detect --json``: what the human summary says, for a program to read.
+
+    ``frames_per_s`` times the pass over the frames (decoding, models, per-frame
+    writes), as the human summary does; ``metrics`` is there with ``--labels``
+    (the batch report's per-video figures).
+    """
+    first = results[0]
+    models = {}
+    for r in results:
+        mine: dict[str, Any] = {
+            "regions": [{"start": a, "end": b, "start_s": _time(r, a), "end_s": _time(r, b)}
+                        for a, b in r.regions],
+            "alarmed_frames": sum(b - a + 1 for a, b in r.regions),
+        }
+        if truth is not None:
+            mine["metrics"] = score_to_dict(score_video(truth, r.regions, r.frames, r.info.fps))
+        models[r.info.model] = mine
+    rate = _rate(first)
+    return {
+        "format": "afvnn-detect",
+        "version": __version__,
+        "source": first.info.source,
+        "frames": first.frames,
+        "fps": first.info.fps,
+        "width": first.info.width,
+        "height": first.info.height,
+        "seconds": round(first.seconds, 6),
+        "frames_per_s": None if rate is None else round(rate, 1),
+        "partial": first.partial,
+        "interrupted": first.interrupted,
+        "error": first.error,
+        "truth": None if truth is None else [list(t) for t in truth],
+        "models": models,
+        "outputs": [str(p) for p in outputs],
+    }
 
 
 def true_regions(labels_file: str, source: str) -> list[Region] | None:
@@ -99,11 +152,15 @@ def score_note(truth: list[Region]) -> TitleNote:
 @click.option("--labels", "labels_file", type=click.Path(dir_okay=False),
               help="Labels CSV (video,start_frame,end_frame): shade the video's true regions "
                    "in the plot and put success figures in its title.")
+@click.option("--json", "json_path", type=click.Path(dir_okay=False, allow_dash=True),
+              help="Write a machine-readable summary (regions per model, metrics with "
+                   "--labels, timing) to this JSON file; '-' prints it on stdout (the human "
+                   "summary then goes to stderr).")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar and no summary.")
 def detect(source: str, model_names: list[str], tables: dict[str, Any], csv_path: str | None,
            mcap_path: str | None, mcap_frames: bool,
            plot_path: str | None, out_dir: str | None, labels_file: str | None,
-           quiet: bool) -> None:
+           json_path: str | None, quiet: bool) -> None:
     """Run AFVNN + AVCDM over SOURCE: a video file, a camera index (0) or a stream URL.
 
     Prints the collision regions (maximal runs of alarmed frames). The CSV has
@@ -114,8 +171,16 @@ def detect(source: str, model_names: list[str], tables: dict[str, Any], csv_path
     """
     if mcap_frames and not (mcap_path or out_dir):
         raise click.UsageError("--mcap-frames needs --mcap or --out")
-    if labels_file and not (plot_path or out_dir):
-        raise click.UsageError("--labels is used by the plot; give --plot or --out")
+    if labels_file and not (plot_path or out_dir or json_path):
+        raise click.UsageError("--labels is used by the plot and the JSON summary; give "
+                               "--plot, --out or --json")
+    if csv_path == STDOUT and len(model_names) > 1:
+        raise click.UsageError("--csv - writes one model's CSV; with several models give "
+                               "--csv FILE (one file per model)")
+    if csv_path == STDOUT and json_path == STDOUT:
+        raise click.UsageError("--csv - and --json - would share stdout; send one to a file")
+    if json_path and json_path != STDOUT:
+        check_writable(json_path)
     truth = true_regions(labels_file, source) if labels_file else None
     models = build_models(model_names, tables)
     with output_dir(out_dir) as out:
@@ -127,19 +192,33 @@ def detect(source: str, model_names: list[str], tables: dict[str, Any], csv_path
         inputs = {"SOURCE": [source] if Path(source).exists() else [],
                   "--labels": [labels_file] if labels_file else [],
                   **parameter_files(click.get_current_context())}
-        check_clashes(outputs.by_option(given), inputs)
-        written = outputs.written()
+        named = {k: [f for f in v if str(f) != STDOUT] for k, v in outputs.by_option(given).items()}
+        if json_path and json_path != STDOUT:
+            named["--json"] = [json_path]
+        check_clashes(named, inputs)
+        written = [p for p in outputs.written() if str(p) != STDOUT]
         # Every writer checks its path now, before a single frame is decoded.
         sinks = outputs.sinks()
         with frame_progress(progress_enabled(quiet), "detect") as progress:
             results = run_models(source, models, sinks, progress)
+    human = out_console(STDOUT in (csv_path, json_path))
+    if json_path:
+        files = [*written, *([json_path] if json_path != STDOUT else [])]
+        summary = json_summary(results, truth, files)
+        text = json.dumps(summary, indent=2, allow_nan=False) + "\n"
+        if json_path == STDOUT:
+            click.echo(text, nl=False)
+        else:
+            with atomic_write(json_path, "w", encoding="utf-8") as f:
+                f.write(text)
+            written.append(Path(json_path))
     if not quiet:
         for result in results:
             if len(results) > 1:
-                console.print(f"[bold]model {result.info.model}[/]")
-            print_summary(result)
+                human.print(f"[bold]model {result.info.model}[/]")
+            print_summary(result, human)
         if written:
-            console.print("wrote " + ", ".join(str(p) for p in written))
+            human.print("wrote " + ", ".join(str(p) for p in written))
     if results[0].dropped:
         # Even with --quiet: the outputs have gaps, and nothing else says so.
         r = results[0]

@@ -23,6 +23,11 @@ class AfvnnGroup(click.Group):
         argv = list(sys.argv[1:] if args is None else args)
         debug = "--debug" in argv
         prog = prog_name or "afvnn"
+        if not argv:
+            # A bare ``afvnn`` asks what the tool does: the help, plainly, not as an error.
+            with self.make_context(prog, ["--help"], resilient_parsing=True) as ctx:
+                click.echo(ctx.get_help())
+            sys.exit(0)
         try:
             rv = super().main(args=argv, prog_name=prog, standalone_mode=False, **kwargs)
         except click.exceptions.UsageError as exc:

@@ -6,6 +6,7 @@ import click
 
 from afvnn_cli.atomic import check_writable
 from afvnn_cli.cli.batch_cmd import print_results
+from afvnn_cli.cli.common import console
 from afvnn_cli.evaluation.document import read_json
 from afvnn_cli.evaluation.render import write_reports
 from afvnn_cli.outputs import check_clashes
@@ -29,4 +30,4 @@ def report(results: str, markdown_path: str | None, junit_path: str | None, quie
     for warning in write_reports(doc, markdown_path, junit_path):
         click.echo(f"afvnn: warning: {warning}", err=True)
     if not quiet:
-        print_results(doc)
+        print_results(doc, console)

@@ -16,7 +16,7 @@ class PlotStyle:
     potential curve and its threshold; the labels are their legend entries.
     """
 
-    alarm_color: str = "#d62728"
+    alarm_color: str = "#e69f00"  # Okabe-Ito orange: apart from the truth's blue
     potential_label: str = "membrane potential"
     threshold_label: str = "threshold"
     potential: str = "membrane_potential"

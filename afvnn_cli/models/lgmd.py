@@ -186,7 +186,7 @@ class LgmdModel:
 
     name = "lgmd"
     table = LgmdParams
-    style = PlotStyle(alarm_color="#1f3fbf", potential_label="LGMD potential κ",
+    style = PlotStyle(alarm_color="#cc79a7", potential_label="LGMD potential κ",
                       threshold_label="spike threshold T_s")
     columns = ("membrane_potential", "threshold", "spike", "ffi", "alarm")
     debug_columns = ("K", "ffi_value", "omega", "kept_cells", "raw_spike")

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import csv
 import os
-from typing import Any
+import sys
+from pathlib import Path
+from typing import IO, Any
 
 from afvnn_cli.atomic import AtomicFile, check_writable
 from afvnn_cli.writers.base import RunInfo
@@ -17,22 +19,33 @@ def format_cell(value: Any) -> str:
     return str(value)
 
 
+#: The path that means standard output (``--csv -``).
+STDOUT = "-"
+
+
 class CSVWriter:
     """Writes ``frame,time_s,<model columns>`` one row per frame.
 
     The file appears under its name only when the run closes; a partial run
     (Ctrl-C, damaged video) still commits the rows it has, and the caller
-    reports it as partial.
+    reports it as partial. The path ``-`` writes to standard output instead,
+    row by row (a pipe has no name to commit under).
     """
 
     def __init__(self, path: str | os.PathLike[str]):
-        self.path = check_writable(path)
+        self.to_stdout = os.fspath(path) == STDOUT
+        self.path = Path(STDOUT) if self.to_stdout else check_writable(path)
         self._file: AtomicFile | None = None
 
     def open(self, info: RunInfo) -> None:
         self.columns = info.columns
-        self._file = AtomicFile(self.path, "w", newline="", encoding="utf-8")
-        self._writer = csv.writer(self._file.file, lineterminator="\n")
+        if self.to_stdout:
+            stream: IO[str] = sys.stdout
+        else:
+            self._file = AtomicFile(self.path, "w", newline="", encoding="utf-8")
+            stream = self._file.file
+        self._stream = stream
+        self._writer = csv.writer(stream, lineterminator="\n")
         self._writer.writerow(self.columns)
 
     def write(self, record: dict[str, Any], frame: Any = None) -> None:
@@ -41,6 +54,8 @@ class CSVWriter:
     def close(self, partial: bool = False) -> None:
         if self._file is not None:
             self._file.commit()
+        elif self.to_stdout:
+            self._stream.flush()
 
     def abort(self) -> None:
         if self._file is not None:

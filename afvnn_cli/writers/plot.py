@@ -1,4 +1,7 @@
-"""A PNG of one run in the style of the paper's Figs. 5-7, written atomically.
+"""A plot of one run in the style of the paper's Figs. 5-7, written atomically.
+
+The format follows the file's suffix: ``.png`` (the default, also without a
+suffix), ``.pdf`` or ``.svg``.
 
 Top panel: membrane potential and threshold against frames, spikes as ticks,
 alarmed collision regions shaded (and true regions, when given, in another
@@ -23,6 +26,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from afvnn_cli.atomic import atomic_write, check_writable
+from afvnn_cli.errors import OutputError
 from afvnn_cli.regions import regions_from_flags
 from afvnn_cli.writers.base import RunInfo
 
@@ -35,10 +39,18 @@ Region = tuple[int, int]
 TitleNote = Callable[[list[Region], int, "float | None"], "str | None"]
 
 #: The single-model plot's alarm shading; in a multi-model plot each model's
-#: :class:`~afvnn_cli.models.base.PlotStyle` gives its own.
-ALARM_COLOR = "#d62728"
-TRUTH_COLOR = "#2ca02c"
+#: :class:`~afvnn_cli.models.base.PlotStyle` gives its own. Alarm and truth are
+#: the Okabe-Ito orange and blue, a pair that colour-blind readers tell apart;
+#: the truth is hatched as well, so that where both overlap each stays visible.
+ALARM_COLOR = "#e69f00"
+TRUTH_COLOR = "#0072b2"
+TRUTH_HATCH = "///"
 SHADE_ALPHA = 0.25
+SPIKE_COLOR = "#009e73"
+# Dark grey, dashed: no colour of it can be mistaken for a shading when anti-aliased.
+THRESHOLD_COLOR = "#4d4d4d"
+#: Plot formats by file suffix; anything else is refused before the run.
+FORMATS = {"": "png", ".png": "png", ".pdf": "pdf", ".svg": "svg"}
 INDICATOR_COLORS = {"direction_ok": "#9467bd", "spike_ok": "#ff7f0e"}
 _KEPT = ("frame", "spike", "direction_h", "direction_v", "direction_ok", "spike_ok", "alarm")
 
@@ -48,9 +60,29 @@ def _finite(values: Sequence[float]) -> np.ndarray:
     return np.where(np.isfinite(a), a, np.nan)  # inf would wreck autoscaling; NaN is a gap
 
 
-def _shade(ax: Axes, regions: Sequence[Region], color: str) -> None:
+def _shade(ax: Axes, regions: Sequence[Region], color: str, hatch: str | None = None) -> None:
     for a, b in regions:
-        ax.axvspan(a - 0.5, b + 0.5, color=color, alpha=SHADE_ALPHA, lw=0)
+        ax.axvspan(a - 0.5, b + 0.5, facecolor=color, alpha=SHADE_ALPHA, lw=0, hatch=hatch,
+                   edgecolor=color if hatch else None)
+
+
+def _shade_truth(ax: Axes, regions: Sequence[Region]) -> None:
+    _shade(ax, regions, TRUTH_COLOR, TRUTH_HATCH)
+
+
+def plot_format(path: str | os.PathLike[str]) -> str:
+    """The format a plot is saved in, from its suffix (``png``, ``pdf``, ``svg``).
+
+    Raises
+    ------
+    OutputError
+        Another suffix: the file would not be what its name says.
+    """
+    suffix = os.path.splitext(os.fspath(path))[1].lower()
+    if suffix not in FORMATS:
+        raise OutputError(f"cannot write a plot as {suffix!r}: {os.fspath(path)} (use .png, "
+                          ".pdf or .svg)")
+    return FORMATS[suffix]
 
 
 def _save_png(fig: Figure, path: os.PathLike[str]) -> None:
@@ -59,7 +91,7 @@ def _save_png(fig: Figure, path: os.PathLike[str]) -> None:
     FigureCanvasAgg(fig)
     with atomic_write(path, "wb") as f:
         # No bbox_inches="tight": it would change the pixel size.
-        fig.savefig(f, format="png", dpi=100)
+        fig.savefig(f, format=plot_format(path), dpi=100)
 
 
 def _flag_regions(frames: np.ndarray, flags: Sequence[Any]) -> list[Region]:
@@ -89,6 +121,8 @@ class PlotWriter:
                  true_regions: list[Region] | None = None,
                  title_note: str | TitleNote | None = None,
                  size: tuple[int, int] = (1200, 700)):
+        if path is not None:
+            plot_format(path)
         self.path = None if path is None else check_writable(path)
         self.true_regions = true_regions
         self.title_note = title_note
@@ -128,7 +162,7 @@ class PlotWriter:
         top, bottom = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 2]})
         for ax in (top, bottom):
             if self.true_regions:
-                _shade(ax, self.true_regions, TRUTH_COLOR)
+                _shade_truth(ax, self.true_regions)
             _shade(ax, detected, ALARM_COLOR)
         self._signals_panel(top, frames)
         self._direction_panel(bottom, frames)
@@ -144,31 +178,46 @@ class PlotWriter:
 
     def _signals_panel(self, ax: Axes, frames: np.ndarray,
                        alarm_color: str = ALARM_COLOR) -> None:
+        from matplotlib.lines import Line2D
         from matplotlib.patches import Patch
 
         d, style = self._data, self.info.style
         self._line(ax, frames, style.potential, color="black", lw=1.4,
                    label=style.potential_label)
-        self._line(ax, frames, style.threshold, color="#1f77b4", lw=1.0, ls="--",
+        self._line(ax, frames, style.threshold, color=THRESHOLD_COLOR, lw=1.0, ls="--",
                    label=style.threshold_label)
+        handles, _ = ax.get_legend_handles_labels()
         if "spike" in d:
             spikes = frames[np.asarray(d["spike"], dtype=bool)]
             # Ticks in axes coordinates along the bottom, so they never hide the curves.
-            ax.vlines(spikes, 0.0, 0.06, transform=ax.get_xaxis_transform(), color="black",
-                      lw=1.2, label="spike")
-        handles, _ = ax.get_legend_handles_labels()
-        handles.append(Patch(color=alarm_color, alpha=SHADE_ALPHA, label="alarm region"))
-        if self.true_regions is not None:
-            handles.append(Patch(color=TRUTH_COLOR, alpha=SHADE_ALPHA, label="true region"))
-        ax.legend(handles=handles, loc="upper left", fontsize=8, ncol=len(handles))
-        ax.set_ylabel("membrane potential / threshold")
-        ax.grid(alpha=0.3)
+            ax.vlines(spikes, 0.0, 0.06, transform=ax.get_xaxis_transform(), color=SPIKE_COLOR,
+                      lw=1.2)
+            # The legend shows a tick, as drawn, not a line like the potential's.
+            handles.append(Line2D([], [], color=SPIKE_COLOR, marker="|", ls="none",
+                                  markersize=9, mew=1.5, label="spike"))
         if style.potential in d and len(d[style.potential]):
             # Eq. (9)'s threshold |Yhat| + tau can jump far above the potential (Ybar ~ 0);
-            # scale to the potential so that it stays readable and cut the threshold off.
+            # scale to the potential so that it stays readable and cut the threshold off,
+            # marking where it is above the axis so that it does not read as clipped data.
             y = _finite(d[style.potential])
             lo, hi = min(np.nanmin(y), 0.0), max(np.nanmax(y), 0.5)
-            ax.set_ylim(lo - 0.1 * (hi - lo), hi + 0.6 * (hi - lo))
+            top = hi + 0.6 * (hi - lo)
+            ax.set_ylim(lo - 0.1 * (hi - lo), top)
+            if style.threshold in d:
+                above = _finite(d[style.threshold]) > top
+                if above.any():
+                    ax.plot(frames[above], np.full(int(above.sum()), 0.985), ls="none",
+                            marker="^", ms=4, color=THRESHOLD_COLOR, clip_on=False,
+                            transform=ax.get_xaxis_transform())
+                    handles.append(Line2D([], [], color=THRESHOLD_COLOR, marker="^", ls="none",
+                                          ms=4, label=f"{style.threshold_label} above the axis"))
+        handles.append(Patch(color=alarm_color, alpha=SHADE_ALPHA, label="alarm region"))
+        if self.true_regions is not None:
+            handles.append(Patch(facecolor=TRUTH_COLOR, alpha=SHADE_ALPHA, hatch=TRUTH_HATCH,
+                                 edgecolor=TRUTH_COLOR, label="true region"))
+        ax.legend(handles=handles, loc="upper left", fontsize=8, ncol=min(len(handles), 4))
+        ax.set_ylabel("membrane potential / threshold")
+        ax.grid(alpha=0.3)
 
     def _direction_panel(self, ax: Axes, frames: np.ndarray) -> None:
         d = self._data
@@ -312,7 +361,7 @@ class MultiPlotWriter:
             color = part.info.style.alarm_color
             frames = np.asarray(part._data.get("frame", []), dtype=float)
             if self.true_regions:
-                _shade(ax, self.true_regions, TRUTH_COLOR)
+                _shade_truth(ax, self.true_regions)
             _shade(ax, part.detected(), color)
             part._signals_panel(ax, frames, color)
             ax.set_ylabel(f"{part.model.upper()}\npotential / threshold")
