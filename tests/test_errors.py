@@ -422,7 +422,8 @@ def test_output_directory_that_does_not_exist(clip: Path, tmp_path: Path) -> Non
 @pytest.mark.parametrize("option", ["--csv", "--mcap", "--plot"])
 def test_read_only_output_directory(clip: Path, tmp_path: Path, option: str) -> None:
     ro = read_only_dir(tmp_path)
-    target = ro / f"afvnn-test{option.replace('--', '.')}"
+    suffix = {"--csv": ".csv", "--mcap": ".mcap", "--plot": ".png"}[option]
+    target = ro / f"afvnn-test{suffix}"
     other = tmp_path / "other.csv"
     extra = ["--csv", str(other)] if option != "--csv" else []
     line = error_line(invoke("detect", str(clip), option, str(target), *extra), 2)
