@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from conftest import ground_approach_frames, write_video
+from helpers import ground_approach_frames, write_video
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Rectangle
 
