@@ -172,7 +172,7 @@ class Params(ParamTable):
     spike_at_zero: bool = _p(False, "Eq. (10): whether Y_lob = 0 = threshold counts as a spike")
     precision: str = _p(
         "float32", "Array precision of the retina, lamina and medulla (the lobula and AVCDM "
-        "stay float64): 'float32' is ~1.3x faster and changed no decision on 57 clips; "
+        "stay float64): 'float32' is ~1.3x faster and changed no decision on 82 clips; "
         "'float64' matches the naive reference to 1e-9, see docs/performance.md",
         choices=("float64", "float32"))
     eps: float = _p(1e-6, "Eq. (8): guard of the denominator Y_lob + Ybar", lo=0, lo_open=True,

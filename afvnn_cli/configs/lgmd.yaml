@@ -47,7 +47,7 @@ n_ts: 4
 T_FFI: 10.0
 
 # Array precision of the P, I, S and G layers; K, kappa and FFI are summed in float64.
-# float32 is ~1.5x faster and changed none of 25,200 decisions on 66 clips (42 synthetic,
+# float32 is ~1.5x faster and changed none of 29,040 decisions on 82 clips (58 synthetic,
 # 24 real: python benchmarks/precision.py --model lgmd); float64 matches the former
 # implementation to 1e-9 (docs/performance.md).
 precision: float32

@@ -38,7 +38,7 @@ alarm_rule: direction-and-spikes   # paper: Eq. (17) C = I_D and I_P; options: '
 expansion_threshold: 0.5   # ours: I_E of the 'direction-or-expansion' option (docs/model.md)
 spike_at_zero: false       # ours: Eq. (10) read literally spikes at Y_lob = 0 = threshold
 precision: float32         # ours: retina-lamina-medulla arrays; float32 is ~1.3x faster than
-                           #   float64 and changed no decision on 57 clips (docs/performance.md)
+                           #   float64 and changed no decision on 82 clips (docs/performance.md)
 eps: 1.0e-06               # ours: Eq. (8) guard of the denominator Y_lob + Ybar
 width: 128                 # paper: 128 x 128 retina (multiples of 32)
 height: 128

@@ -53,7 +53,7 @@ class LgmdParams(ParamTable):
                             "(0-255 scale)", source=_PUBLIC, lo=0, lo_open=True)
     precision: str = _p(
         "float32", "Array precision of the P, I, S and G layers (K, kappa and FFI are summed in "
-        "float64): 'float32' is ~1.5x faster and changed no decision on 66 clips; 'float64' "
+        "float64): 'float32' is ~1.5x faster and changed no decision on 82 clips; 'float64' "
         "matches the former implementation to 1e-9, see docs/performance.md",
         choices=("float64", "float32"))
     width: int = _p(128, "Input width in pixels (the same frames as AFVNN by default)",
