@@ -20,7 +20,7 @@ import cv2
 import numpy as np
 
 from afvnn_cli.errors import VideoError, VideoTruncatedError
-from afvnn_cli.video_files import check_video_file
+from afvnn_cli.video_files import check_video_file, is_sequence_pattern
 
 T = TypeVar("T")
 
@@ -116,6 +116,8 @@ class VideoSource:
         fps = self._cap.get(cv2.CAP_PROP_FPS)
         # Containers report 0, NaN or absurd rates when they carry none; then time = index.
         self.fps: float | None = fps if math.isfinite(fps) and 0 < fps < 10000 else None
+        if is_file and not Path(self.source).exists() and is_sequence_pattern(Path(self.source)):
+            self.fps = None  # FFmpeg's image2 reader makes up 25 fps; the images carry none
         count = self._cap.get(cv2.CAP_PROP_FRAME_COUNT)
         self.frame_count: int | None = (
             int(count) if math.isfinite(count) and count > 0 and is_file else None

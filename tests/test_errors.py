@@ -248,6 +248,18 @@ def test_extreme_frame_sizes_are_resized(tmp_path: Path, size: tuple[int, int]) 
     assert (meta["width"], meta["height"]) == (w, h)  # the input size; the model saw 128x128
 
 
+def test_image_sequence_has_no_fps(tmp_path: Path) -> None:
+    frames = tmp_path / "frames"
+    frames.mkdir()
+    for i, f in enumerate(looming_frames(6, size=32, contact=5)):
+        cv2.imwrite(str(frames / f"f{i:03d}.png"), f)
+    csv_path = tmp_path / "s.csv"
+    res = invoke("detect", str(frames / "f%03d.png"), "--csv", str(csv_path))
+    assert res.exit_code == 0, res.output
+    assert [float(r["time_s"]) for r in csv_rows(csv_path)] == [float(i) for i in range(6)]
+    assert "(video unknown fps)" in res.stdout
+
+
 @pytest.mark.parametrize("fps", [0.0, math.nan, -1.0, math.inf])
 def test_container_without_fps_gives_time_as_frame_index(clip: Path, tmp_path: Path,
                                                         monkeypatch: pytest.MonkeyPatch,
