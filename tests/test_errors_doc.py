@@ -21,7 +21,7 @@ import cv2
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from conftest import ground_approach_frames, write_video
+from helpers import ground_approach_frames, write_video
 
 from afvnn_cli.cli.main import cli
 
