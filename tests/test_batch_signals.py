@@ -59,7 +59,7 @@ def test_sigkill_of_batch_leaves_no_worker(long_videos: Path, tmp_path: Path,
         assert len(workers) >= 2
         time.sleep(0.5)
         proc.kill()
-        proc.wait()
+        assert proc.wait() == -signal.SIGKILL  # killed mid-run, not already finished
         time.sleep(3)
         assert _session(proc.pid) == []
     finally:
@@ -72,7 +72,7 @@ def _batch(videos: Path, tmp_path: Path, jobs: str) -> subprocess.Popen[str]:
     return subprocess.Popen(
         [sys.executable, "-m", "afvnn_cli", "batch", str(videos), "--labels",
          str(tmp_path / "labels.csv"), "--jobs", jobs, "-q", "--out", str(tmp_path / "out"),
-         "--csv", "--set", "width=256", "--set", "height=256", "--json",
+         "--csv", "--set", "width=512", "--set", "height=512", "--json",
          str(tmp_path / "r.json")],
         env={**os.environ, "CI": "1"}, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
         text=True, start_new_session=True)
