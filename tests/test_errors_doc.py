@@ -1,7 +1,7 @@
 """docs/errors.md drives this test: every row of its tables is run, or says which test runs it.
 
 Each table row with an exit code and a message is a case: the input it describes is
-built (:data:`CASES`, keyed by the row's first cell), the command runs, and its exit
+built (:data:`CASES`, keyed by the start of the row's first cell), the command runs, and its exit
 code and stderr line must be what the row says; ``PATH``, ``NAME``, ``DIR``, ``K``,
 ``N``, ``L``, ``LINE`` and ``END`` in a message stand for any text. A row too slow or
 too system-bound to build here (signals, a camera, a read-only mount) is in
@@ -181,6 +181,13 @@ def _rows_with_tests() -> list[Row]:
     return [r for r in doc_rows() if r.tests]
 
 
+def _key(row: Row, table: dict[str, str] | dict[str, Case]) -> str | None:
+    """The key of ``table`` the row's input starts with (the doc may say more after it)."""
+    keys = [k for k in table if row.input.startswith(k)]
+    assert len(keys) <= 1, keys
+    return keys[0] if keys else None
+
+
 @pytest.fixture(scope="module")
 def clip(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """videos/clip.avi: 30 frames, alone in its folder."""
@@ -188,10 +195,11 @@ def clip(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return write_video(d / "clip.avi", ground_approach_frames(n=30, size=64, contact=25))
 
 
-@pytest.mark.parametrize("row", [r for r in _rows_with_tests() if r.input in CASES],
+@pytest.mark.parametrize("row", [r for r in _rows_with_tests() if _key(r, CASES)],
                          ids=lambda r: r.input[:40])
 def test_the_row_is_what_the_tool_does(row: Row, clip: Path, tmp_path: Path) -> None:
-    res = CliRunner().invoke(cli, CASES[row.input](tmp_path, clip), prog_name="afvnn")
+    case = CASES[_key(row, CASES) or ""]
+    res = CliRunner().invoke(cli, case(tmp_path, clip), prog_name="afvnn")
     assert "Traceback" not in res.output
     assert str(res.exit_code) == row.exit, res.output
     prefix = "afvnn: error: " if res.exit_code else "afvnn: warning: "
@@ -210,7 +218,7 @@ def _defined_tests() -> dict[str, set[str]]:
 
 @pytest.mark.parametrize("row", _rows_with_tests(), ids=lambda r: r.input[:40])
 def test_every_row_is_run_here_or_by_the_tests_it_names(row: Row) -> None:
-    assert (row.input in CASES) != (row.input in RUN_ELSEWHERE), row.input
+    assert (_key(row, CASES) is None) != (_key(row, RUN_ELSEWHERE) is None), row.input
     defined, where = _defined_tests(), "test_errors.py"
     file = re.search(r"\(`tests/(test_\w+\.py)`\)", row.tests)
     if file:
