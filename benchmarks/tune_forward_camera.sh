@@ -5,8 +5,8 @@
 #   benchmarks/tune_forward_camera.sh [OUTDIR]        (default /tmp/afvnn-tune)
 #
 # Environment: AFVNN_REAL_CLIPS (default ../shared/data/real-clips beside the repository),
-# TRIALS (40), JOBS (2). About 15 min on 2 cores (3.9 s a trial for AFVNN, 1.5 s for LGMD,
-# on the 24 real clips plus the 45-clip suite). The real clips are read in place, never copied.
+# TRIALS (40), JOBS (2). About 10 min on 2 cores (2 s a trial for AFVNN, 0.5 s for LGMD,
+# on the 24 real clips plus the 55-clip suite). The real clips are read in place, never copied.
 set -euo pipefail
 
 here=$(cd "$(dirname "$0")/.." && pwd)

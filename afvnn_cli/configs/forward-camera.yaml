@@ -10,12 +10,13 @@
 #   afvnn tune REAL-CLIPS SUITE --params forward-camera --space (the six ttc_/growth_ keys)
 #     --trials 40 --folds 3 --seed 1, objective hits (alarm from 10 frames before the labelled
 #     region up to contact) minus the share of non-collisions alarmed, on the 24 shared real
-#     clips and the 45-clip suite (afvnn synth SUITE --suite all --seed 1), 69 clips.
-#   The fit on all clips did not beat this setting (best: trial 0), so it is shipped as is.
-#   cross-validated (held out, pooled):  0.593; real 10/12 collisions hit, 3/12 negatives alarmed
-#   this setting on all clips (training): 0.684; real 10/12 hit,            1/12 alarmed
-#   paper default: real 5/12 hit, 2/12 alarmed. LGMD tuned the same way, cross-validated:
-#   0.371; real 3/12 hit, 2/12 alarmed.
+#     clips and the 55-clip suite (afvnn synth SUITE --suite all --seed 1), 79 clips.
+#   No study (all clips, or any fold) beat this setting, trial 0, so it is shipped as is:
+#   cross-validated (held out, pooled) 0.722: real 10/12 collisions hit, 1/12 negatives alarmed.
+#   These values were chosen while studying the same clips; the research estimate with only
+#   two values chosen per fold is 10/12 hit at 3/12 alarmed.
+#   Paper default: real 5/12 hit, 2/12 alarmed. LGMD tuned the same way, held out: 0.164,
+#   real 6/12 hit, 6/12 alarmed.
 # Expect the cross-validated figure on footage of your own, not the training one.
 alarm_rule: time-to-contact
 medulla_response: rectified   # |m|: edges of either sign of Eq. (5)'s sum; grows as TTC^-3.5
