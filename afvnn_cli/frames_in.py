@@ -73,7 +73,8 @@ def frames(first: np.ndarray, rest: Iterator[Any], size: tuple[int, int],
         if image.shape[:2] != shape:
             raise ValueError(f"frame {index}: {image.shape[1]}x{image.shape[0]}, but the first "
                              f"frame is {shape[1]}x{shape[0]}")
-        yield Frame(index, index / fps if fps else float(index), resize(gray(image), size))
+        image = gray(image)
+        yield Frame(index, index / fps if fps else float(index), resize(image, size), image)
 
 
 def _chain(first: np.ndarray, rest: Iterator[Any]) -> Iterator[Any]:

@@ -33,11 +33,12 @@ from afvnn_cli.writers.base import Sink
 from afvnn_cli.writers.csv_writer import CSVWriter
 from afvnn_cli.writers.mcap_writer import MCAPWriter
 from afvnn_cli.writers.plot import MultiPlotWriter, PlotWriter, Region, TitleNote
+from afvnn_cli.writers.video_writer import AnnotatedVideo
 
 #: Every kind of output, in the order its writers are built, and its file suffix.
-SUFFIX = {"csv": ".csv", "mcap": ".mcap", "plot": ".png"}
-#: Kinds with one file shared by every model of the run (a panel each).
-SHARED = frozenset({"plot"})
+SUFFIX = {"csv": ".csv", "mcap": ".mcap", "plot": ".png", "video": ".webm"}
+#: Kinds with one file shared by every model of the run (a panel, a band each).
+SHARED = frozenset({"plot", "video"})
 
 
 def per_model_path(path: str | Path, model: str, n_models: int) -> Path:
@@ -210,7 +211,7 @@ class Outputs:
         return cls(paths, tuple(models), truth)
 
     def _shared(self, kind: str) -> bool:
-        return kind in SHARED and len(self.models) > 1
+        return kind in SHARED and (len(self.models) > 1 or kind == "video")
 
     def files(self) -> dict[str, dict[str, str]]:
         """Per model, its files by kind (a shared plot is listed under every model)."""
@@ -249,6 +250,8 @@ class Outputs:
             An output cannot be written (checked before a single frame is decoded).
         """
         shared: dict[str, Any] = {}
+        if "video" in self.paths:  # one video whatever the number of models
+            shared["video"] = AnnotatedVideo(self.paths["video"], self.models, self.truth)
         if self._shared("plot") and "plot" in self.paths:
             shared["plot"] = MultiPlotWriter(self.paths["plot"], self.models, self.truth,
                                              self.note)

@@ -157,7 +157,8 @@ def run_frames_multi(
                 set_frame_rate(info.fps)
         start = time.perf_counter()
         try:
-            lanes = [(model, ks, ks[2:], store, mine)
+            lanes = [(model, ks, ks[2:], store,
+                      [(sink, getattr(sink, "wants_source", False)) for sink in mine])
                      for model, ks, store, mine in zip(models, keys, stores, opened, strict=True)]
             for frame in between_frames(frames):
                 gray = frame.gray[None]
@@ -168,8 +169,11 @@ def run_frames_multi(
                     store.append(row)
                     if mine:
                         record = dict(zip(ks, row, strict=True))
-                        for sink in mine:
-                            sink.write(record, frame.gray)
+                        for sink, source in mine:
+                            # A sink showing the input (--video) gets it at its own size.
+                            image = frame.source if source and frame.source is not None \
+                                else frame.gray
+                            sink.write(record, image)
                 if progress is not None:
                     progress(frame.index + 1, infos[0].frame_count)
         except KeyboardInterrupt:
@@ -335,7 +339,7 @@ def run_live(
             raise VideoError(f"no frames could be read from {name}")
         height, width = first[1].shape[:2]
         infos = _infos(name, fps, width, height, None, models)
-        frames = (Frame(index, frame_time(index, fps), resize(image, size))
+        frames = (Frame(index, frame_time(index, fps), resize(image, size), image)
                   for index, image in _chain(first, stream))
         return run_frames_multi(frames, infos, models, sinks_per_model, progress, feed)
     finally:

@@ -27,11 +27,16 @@ T = TypeVar("T")
 
 @dataclass(frozen=True)
 class Frame:
-    """One decoded frame: 0-based index, timestamp in seconds, uint8 gray image."""
+    """One decoded frame: 0-based index, timestamp in seconds, uint8 gray image.
+
+    ``source`` is the gray image at the video's own size before the resize (the
+    same array, not a copy), for an output that shows the input (``--video``).
+    """
 
     index: int
     time_s: float
     gray: np.ndarray
+    source: np.ndarray | None = None
 
 
 def gray(image: np.ndarray) -> np.ndarray:
@@ -202,7 +207,7 @@ class VideoSource:
     def numbered(self, images: Iterable[tuple[int, np.ndarray]]) -> Generator[Frame, None, None]:
         """As :meth:`frames`, for images that carry their frame number (a :class:`LiveFeed`)."""
         for index, image in images:
-            yield Frame(index, self.time_of(index), resize(image, self.size))
+            yield Frame(index, self.time_of(index), resize(image, self.size), image)
 
     def close(self) -> None:
         self._cap.release()

@@ -201,6 +201,9 @@ def _document(entries: list[Entry], results: dict[str, list[VideoResult]],
 @click.option("--plot", "plot_out", is_flag=True,
               help="A PNG plot of every video (true regions shaded; with several models one "
                    "panel each) into --out.")
+@click.option("--video", "video_out", is_flag=True,
+              help="The annotated video of every video into --out (<stem>.webm, VP8: plays "
+                   "in browsers); see 'afvnn detect --help'.")
 @click.option("--junit", "junit_path", type=click.Path(dir_okay=False),
               help="JUnit XML: one test case per true region and per negative video.")
 @click.option("--markdown", "markdown_path", type=click.Path(dir_okay=False),
@@ -231,7 +234,8 @@ def _document(entries: list[Entry], results: dict[str, list[VideoResult]],
 @click.pass_context
 def batch(ctx: click.Context, folder: str, labels_path: str, out_dir: str | None,
           jobs: int | None, model_names: list[str], tables: dict[str, Any], csv_out: bool,
-          mcap_out: bool, plot_out: bool, junit_path: str | None, markdown_path: str | None,
+          mcap_out: bool, plot_out: bool, video_out: bool, junit_path: str | None,
+          markdown_path: str | None,
           json_path: str | None, resume: bool, baseline_path: str | None,
           cache_dir: str | None, tolerance: int, executor: str, scheduler: str | None,
           dashboard: bool, quiet: bool) -> None:
@@ -264,10 +268,11 @@ def batch(ctx: click.Context, folder: str, labels_path: str, out_dir: str | None
     for path in (junit_path, markdown_path, json_path):
         if path:
             check_writable(path)
-    outputs = tuple(k for k, on in (("csv", csv_out), ("mcap", mcap_out), ("plot", plot_out))
+    outputs = tuple(k for k, on in (("csv", csv_out), ("mcap", mcap_out), ("plot", plot_out),
+                                    ("video", video_out))
                     if on)
     if outputs and not out_dir:
-        raise click.UsageError("--csv, --mcap and --plot need --out DIR")
+        raise click.UsageError("--csv, --mcap, --plot and --video need --out DIR")
     with output_dir(out_dir) as out:
         cache = str(_prepare_dir(cache_dir, "cache folder")) if cache_dir else None
         entries = _entries(folder, labels_path)

@@ -146,6 +146,12 @@ def score_note(truth: list[Region]) -> TitleNote:
               help="Also log the model-size input frames (foxglove.RawImage) on /afvnn/frame.")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
               help="Write a PNG plot: membrane potential, threshold, spikes, regions, direction.")
+@click.option("--video", "video_path", type=click.Path(dir_okay=False),
+              help="Write the input video annotated: a red border while alarmed, a strip "
+                   "chart of potential and threshold with spike ticks, the direction arrow "
+                   "and winning block, frame and time, the true region with --labels; one "
+                   "video for several models. By suffix: .webm (VP8, plays in browsers), "
+                   ".mp4 (H.264 where OpenCV has it, else mp4v: not for browsers), .avi.")
 @click.option("-o", "--out", "out_dir", type=click.Path(file_okay=False),
               help="Write <stem>.csv, <stem>.mcap and <stem>.png named after the video into "
                    "DIR (created if its parent exists); --csv/--mcap/--plot override one each.")
@@ -159,7 +165,8 @@ def score_note(truth: list[Region]) -> TitleNote:
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar and no summary.")
 def detect(source: str, model_names: list[str], tables: dict[str, Any], csv_path: str | None,
            mcap_path: str | None, mcap_frames: bool,
-           plot_path: str | None, out_dir: str | None, labels_file: str | None,
+           plot_path: str | None, video_path: str | None, out_dir: str | None,
+           labels_file: str | None,
            json_path: str | None, quiet: bool) -> None:
     """Run AFVNN + AVCDM over SOURCE: a video file, a camera index (0) or a stream URL.
 
@@ -171,9 +178,9 @@ def detect(source: str, model_names: list[str], tables: dict[str, Any], csv_path
     """
     if mcap_frames and not (mcap_path or out_dir):
         raise click.UsageError("--mcap-frames needs --mcap or --out")
-    if labels_file and not (plot_path or out_dir or json_path):
-        raise click.UsageError("--labels is used by the plot and the JSON summary; give "
-                               "--plot, --out or --json")
+    if labels_file and not (plot_path or out_dir or json_path or video_path):
+        raise click.UsageError("--labels is used by the plot, the video and the JSON "
+                               "summary; give --plot, --video, --out or --json")
     if csv_path == STDOUT and len(model_names) > 1:
         raise click.UsageError("--csv - writes one model's CSV; with several models give "
                                "--csv FILE (one file per model)")
@@ -185,10 +192,13 @@ def detect(source: str, model_names: list[str], tables: dict[str, Any], csv_path
     models = build_models(model_names, tables)
     with output_dir(out_dir) as out:
         paths = named_paths(file_stem(describe_source(source)), out,
-                            {"csv": csv_path, "mcap": mcap_path, "plot": plot_path})
+                            {"csv": csv_path, "mcap": mcap_path, "plot": plot_path,
+                             # --out never adds a video on its own: only when asked.
+                             **({"video": video_path} if video_path else {})})
         outputs = Outputs(paths, tuple(model_names), truth,
                           score_note(truth) if truth is not None else None, mcap_frames)
-        given = {k for k, p in (("csv", csv_path), ("mcap", mcap_path), ("plot", plot_path)) if p}
+        given = {k for k, p in (("csv", csv_path), ("mcap", mcap_path), ("plot", plot_path),
+                                ("video", video_path)) if p}
         inputs = {"SOURCE": [source] if Path(source).exists() else [],
                   "--labels": [labels_file] if labels_file else [],
                   **parameter_files(click.get_current_context())}
