@@ -8,6 +8,7 @@ LGMD baseline side by side.
 from __future__ import annotations
 
 import functools
+import itertools
 import os
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
@@ -24,8 +25,18 @@ from afvnn_cli.models import PRIMARY, Model, make_model
 from afvnn_cli.models.registry import as_table
 from afvnn_cli.progress import frame_progress
 from afvnn_cli.regions import regions_from_flags
+from afvnn_cli.rosbag import bag_fps, bag_images, choose_topic, is_bag
 from afvnn_cli.version import __version__
-from afvnn_cli.video import Frame, LiveFeed, VideoSource, frame_time, gray, prefetch, resize
+from afvnn_cli.video import (
+    Frame,
+    LiveFeed,
+    VideoSource,
+    describe_source,
+    frame_time,
+    gray,
+    prefetch,
+    resize,
+)
 from afvnn_cli.writers.base import RunInfo, Sink
 
 if TYPE_CHECKING:
@@ -235,6 +246,33 @@ def run(
     return run_models(source, models, [sinks], progress)[0]
 
 
+def run_bag(path: str | os.PathLike[str], models: Sequence[Model],
+            sinks_per_model: Sequence[Sequence[Sink]], progress: Progress | None = None,
+            topic: str | None = None) -> list[RunResult]:
+    """As :func:`run_models`, over the images of one topic of a ROS 2 bag.
+
+    ``time_s`` is each message's header stamp; the fps the models and writers
+    are told is estimated from the first intervals.
+
+    Raises
+    ------
+    VideoError
+        Not a bag, no such image topic, no images, an unreadable image.
+    """
+    chosen = choose_topic(path, topic)
+    stream = bag_images(path, chosen)
+    head = list(itertools.islice(stream, 10))
+    if not head:
+        raise VideoError(f"{describe_source(path)}: no messages on {chosen}")
+    height, width = head[0][1].shape[:2]
+    infos = _infos(describe_source(path), bag_fps([t for t, _ in head]), width, height, None,
+                   models)
+    size = frame_size(models)
+    frames = (Frame(i, t, resize(image, size), image)
+              for i, (t, image) in enumerate(itertools.chain(head, stream)))
+    return run_frames_multi(frames, infos, models, sinks_per_model, progress)
+
+
 def run_in_memory(
     source: Any,
     models: Sequence[Model],
@@ -266,8 +304,12 @@ def run_models(
     progress: Progress | None = None,
     decode_threads: int | None = None,
     decode_ahead: bool = True,
+    topic: str | None = None,
 ) -> list[RunResult]:
     """Run several models over ONE decode of ``source``; one result per model, in order.
+
+    An ``.mcap`` source is a ROS 2 bag: ``topic`` names its image topic
+    (:mod:`afvnn_cli.rosbag`; ``None``: the bag's only one).
 
     Every model sees the same gray frames, so the models must agree on the frame
     size (``width``, ``height`` of their tables). ``decode_threads`` caps the
@@ -282,6 +324,8 @@ def run_models(
         The models ask for different frame sizes.
     """
     sinks_per_model = _sinks(models, sinks_per_model)
+    if is_bag(source):
+        return run_bag(source, models, sinks_per_model, progress, topic)
     video = VideoSource(source, frame_size(models), decode_threads)
     if video.is_live:
         return run_live(video.images(), models, sinks_per_model, progress, fps=video.fps,

@@ -162,12 +162,15 @@ def score_note(truth: list[Region]) -> TitleNote:
               help="Write a machine-readable summary (regions per model, metrics with "
                    "--labels, timing) to this JSON file; '-' prints it on stdout (the human "
                    "summary then goes to stderr).")
+@click.option("--topic", help="With a ROS 2 bag (SOURCE.mcap): the image topic to read "
+                             "(sensor_msgs Image mono8/rgb8/bgr8 or CompressedImage JPEG/PNG); "
+                             "default: the bag's only image topic. Needs 'afvnn[ros]'.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar and no summary.")
 def detect(source: str, model_names: list[str], tables: dict[str, Any], csv_path: str | None,
            mcap_path: str | None, mcap_frames: bool,
            plot_path: str | None, video_path: str | None, out_dir: str | None,
            labels_file: str | None,
-           json_path: str | None, quiet: bool) -> None:
+           json_path: str | None, topic: str | None, quiet: bool) -> None:
     """Run AFVNN + AVCDM over SOURCE: a video file, a camera index (0) or a stream URL.
 
     Prints the collision regions (maximal runs of alarmed frames). The CSV has
@@ -210,7 +213,7 @@ def detect(source: str, model_names: list[str], tables: dict[str, Any], csv_path
         # Every writer checks its path now, before a single frame is decoded.
         sinks = outputs.sinks()
         with frame_progress(progress_enabled(quiet), "detect") as progress:
-            results = run_models(source, models, sinks, progress)
+            results = run_models(source, models, sinks, progress, topic=topic)
     human = out_console(STDOUT in (csv_path, json_path))
     if json_path:
         files = [*written, *([json_path] if json_path != STDOUT else [])]

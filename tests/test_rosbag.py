@@ -1,0 +1,113 @@
+"""ROS 2 bags in: Image (mono8, rgb8, bgr8) and CompressedImage (JPEG, PNG), header times,
+the --topic rule. The bags are built with mcap-ros2-support's writer (no ROS install)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+from helpers import ground_approach_frames, write_video
+
+import afvnn_cli
+from afvnn_cli.cli.main import cli
+
+pytest.importorskip("mcap_ros2")  # in the test extras: CI installs it
+from mcap_ros2.writer import Writer
+
+TIME = "int32 sec\nuint32 nanosec\n"
+HEADER = "builtin_interfaces/Time stamp\nstring frame_id\n"
+SEP = "=" * 80
+IMAGE_DEF = (
+    "std_msgs/Header header\nuint32 height\nuint32 width\nstring encoding\nuint8 is_bigendian\n"
+    f"uint32 step\nuint8[] data\n{SEP}\nMSG: std_msgs/Header\n{HEADER}{SEP}\n"
+    f"MSG: builtin_interfaces/Time\n{TIME}")
+COMPRESSED_DEF = (
+    f"std_msgs/Header header\nstring format\nuint8[] data\n{SEP}\nMSG: std_msgs/Header\n"
+    f"{HEADER}{SEP}\nMSG: builtin_interfaces/Time\n{TIME}")
+T0 = 1_700_000_000  # header stamps: seconds since the epoch
+FPS = 20.0
+
+
+def frames() -> list[np.ndarray]:
+    return ground_approach_frames(50)
+
+
+def _stamp(k: int) -> dict[str, int]:
+    ns = round(k / FPS * 1e9)
+    return {"sec": T0 + ns // 10**9, "nanosec": ns % 10**9}
+
+
+def write_bag(path: Path, topics: dict[str, str]) -> Path:
+    """A bag with one topic per entry: topic -> 'mono8', 'rgb8', 'bgr8', 'jpeg' or 'png'."""
+    with path.open("wb") as f:
+        w = Writer(f)
+        image = w.register_msgdef("sensor_msgs/msg/Image", IMAGE_DEF)
+        compressed = w.register_msgdef("sensor_msgs/msg/CompressedImage", COMPRESSED_DEF)
+        for k, g in enumerate(frames()):
+            for topic, enc in topics.items():
+                header = {"stamp": _stamp(k), "frame_id": "camera"}
+                t = T0 * 10**9 + round(k / FPS * 1e9)
+                if enc in ("jpeg", "png"):
+                    ok, data = cv2.imencode("." + ("jpg" if enc == "jpeg" else "png"), g)
+                    assert ok
+                    msg = {"header": header, "format": enc, "data": data.tobytes()}
+                    w.write_message(topic, compressed, msg, log_time=t, publish_time=t)
+                    continue
+                h, wd = g.shape
+                img = {"mono8": g, "rgb8": np.dstack([g, g, g]), "bgr8": np.dstack([g, g, g])}
+                pixels = img[enc]
+                msg = {"header": header, "height": h, "width": wd, "encoding": enc,
+                       "is_bigendian": 0, "step": pixels.strides[0],
+                       "data": np.ascontiguousarray(pixels).tobytes()}
+                w.write_message(topic, image, msg, log_time=t, publish_time=t)
+        w.finish()
+    return path
+
+
+@pytest.mark.parametrize("enc", ["mono8", "rgb8", "bgr8", "png"])
+def test_a_bag_gives_what_its_frames_give(tmp_path: Path, enc: str) -> None:
+    bag = write_bag(tmp_path / "run.mcap", {"/camera/image_raw": enc})
+    df = afvnn_cli.detect(bag)
+    direct = afvnn_cli.detect(np.stack(frames()), fps=FPS)
+    # Lossless encodings: the same signals; time_s is the header stamp.
+    pd.testing.assert_frame_equal(df.drop(columns="time_s"), direct.drop(columns="time_s"))
+    assert df["time_s"].tolist() == pytest.approx([T0 + k / FPS for k in range(50)], abs=1e-6)
+    assert afvnn_cli.collision_regions(df)
+
+
+def test_jpeg_images_are_read(tmp_path: Path) -> None:
+    bag = write_bag(tmp_path / "run.mcap", {"/camera/compressed": "jpeg"})
+    df = afvnn_cli.detect(bag)
+    assert len(df) == 50 and df["time_s"].iloc[1] - df["time_s"].iloc[0] == pytest.approx(0.05)
+
+
+def test_the_topic_rule(tmp_path: Path) -> None:
+    bag = write_bag(tmp_path / "two.mcap", {"/a/image": "mono8", "/b/image": "png"})
+    runner = CliRunner()
+    res = runner.invoke(cli, ["detect", str(bag)], prog_name="afvnn")
+    assert res.exit_code == 2
+    assert res.stderr == ("afvnn: error: two.mcap: several image topics (image topics: /a/image, "
+                          "/b/image); choose one with --topic\n")
+    res = runner.invoke(cli, ["detect", str(bag), "--topic", "/c"], prog_name="afvnn")
+    assert res.exit_code == 2 and "/c is not an image topic of the bag" in res.stderr
+    res = runner.invoke(cli, ["detect", str(bag), "--topic", "/b/image", "--json", "-"],
+                        prog_name="afvnn")
+    assert res.exit_code == 0, res.output
+    summary = json.loads(res.stdout)
+    assert summary["frames"] == 50 and summary["fps"] == pytest.approx(FPS)
+    assert summary["models"]["afvnn"]["regions"]
+
+
+def test_an_mcap_that_is_not_a_bag_is_one_clear_line(tmp_path: Path) -> None:
+    video = write_video(tmp_path / "v.avi", frames()[:5])
+    out = tmp_path / "signals.mcap"  # afvnn's own MCAP: no image topic
+    assert CliRunner().invoke(cli, ["detect", str(video), "--mcap", str(out), "-q"]).exit_code == 0
+    res = CliRunner().invoke(cli, ["detect", str(out)], prog_name="afvnn")
+    assert res.exit_code == 2
+    assert res.stderr == ("afvnn: error: signals.mcap: no image topic (image topics: none); "
+                          "choose one with --topic\n")
