@@ -179,3 +179,17 @@ def without_timing(doc: dict[str, Any]) -> dict[str, Any]:
     doc["videos"] = [{k: v for k, v in video.items() if k != "seconds"}
                      for video in doc["videos"]]
     return doc
+
+
+def read_video(path: Path) -> tuple[list[np.ndarray], float]:
+    """Every frame of ``path`` as OpenCV decodes it (BGR), and the container's fps."""
+    cap = cv2.VideoCapture(str(path))
+    fps = cap.get(cv2.CAP_PROP_FPS)
+    frames = []
+    while True:
+        ok, image = cap.read()
+        if not ok:
+            break
+        frames.append(image)
+    cap.release()
+    return frames, fps

@@ -9,7 +9,7 @@ import cv2
 import numpy as np
 import pandas as pd
 import pytest
-from helpers import ground_approach_frames, write_video
+from helpers import ground_approach_frames, read_video, write_video
 
 import afvnn_cli
 from afvnn_cli.models import make_model
@@ -26,15 +26,7 @@ def clip(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[np.ndarra
     """A video of an approaching ball at 160x120 and its frames as OpenCV decodes them (BGR)."""
     frames = [cv2.resize(f, (160, 120)) for f in ground_approach_frames(60)]
     path = write_video(tmp_path_factory.mktemp("api") / "ball.avi", frames, FPS)
-    cap = cv2.VideoCapture(str(path))
-    decoded = []
-    while True:
-        ok, image = cap.read()
-        if not ok:
-            break
-        decoded.append(image)
-    cap.release()
-    return path, decoded
+    return path, read_video(path)[0]
 
 
 def test_an_array_of_the_frames_gives_what_the_file_gives(clip) -> None:

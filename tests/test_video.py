@@ -9,7 +9,7 @@ import cv2
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from helpers import ground_approach_frames, write_video
+from helpers import ground_approach_frames, read_video, write_video
 
 import afvnn_cli
 from afvnn_cli.cli.main import cli
@@ -32,19 +32,6 @@ def invoke(*args: str):
     return CliRunner().invoke(cli, list(args), prog_name="afvnn")
 
 
-def read_back(path: Path) -> tuple[list[np.ndarray], float]:
-    cap = cv2.VideoCapture(str(path))
-    fps = cap.get(cv2.CAP_PROP_FPS)
-    frames = []
-    while True:
-        ok, image = cap.read()
-        if not ok:
-            break
-        frames.append(image)
-    cap.release()
-    return frames, fps
-
-
 def red(image: np.ndarray, inset: int) -> bool:
     """The border ring ``inset`` pixels in is red (the input is gray: no red of its own)."""
     ring = np.concatenate([image[inset, inset:-inset - 1], image[-inset - 1, inset:-inset - 1],
@@ -61,7 +48,7 @@ def test_video_frames_size_fps_and_the_border_on_alarmed_frames(clip: Path, tmp_
     assert res.exit_code == 0, res.output
     alarms = afvnn_cli.detect(clip / "ball.avi")["alarm"].tolist()
     assert 0 < sum(alarms) < len(alarms)
-    frames, fps = read_back(out)
+    frames, fps = read_video(out)
     assert len(frames) == 60 and fps == FPS
     assert all(f.shape == (H, W, 3) for f in frames)
     inset = border_width(W, H) // 2  # mid-band: away from the codec's blurred edges
@@ -74,7 +61,7 @@ def test_both_models_one_video_with_the_truth(clip: Path, tmp_path: Path) -> Non
     res = invoke("detect", str(clip / "ball.avi"), "--model", "afvnn,lgmd", "--video", str(out),
                  "--labels", str(clip / "labels.csv"), "-q")
     assert res.exit_code == 0, res.output
-    frames, _ = read_back(out)
+    frames, _ = read_video(out)
     lgmd = afvnn_cli.detect(clip / "ball.avi", model="lgmd")["alarm"].tolist()
     band = border_width(W, H)
     second = [int(np.mean(np.abs(f[band + band // 2, band:-band].astype(int)
@@ -100,6 +87,6 @@ def test_batch_video_into_out(clip: Path, tmp_path: Path) -> None:
     res = invoke("batch", str(folder), "--labels", str(clip / "labels.csv"), "--out",
                  str(tmp_path / "out"), "--video", "--jobs", "1", "-q")
     assert res.exit_code == 0, res.output
-    frames, fps = read_back(tmp_path / "out" / "ball.webm")
+    frames, fps = read_video(tmp_path / "out" / "ball.webm")
     assert len(frames) == 60 and fps == FPS and frames[0].shape == (H, W, 3)
     assert not (tmp_path / "out" / "ball.csv").exists()
