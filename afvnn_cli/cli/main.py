@@ -75,6 +75,7 @@ def _register() -> None:
     # Each subcommand lives in its own module; register them here, one line each.
     from afvnn_cli.cli.batch_cmd import batch
     from afvnn_cli.cli.detect import detect
+    from afvnn_cli.cli.layers_cmd import layers
     from afvnn_cli.cli.params_cmd import params
     from afvnn_cli.cli.report_cmd import report
     from afvnn_cli.cli.synth_cmd import synth
@@ -82,6 +83,7 @@ def _register() -> None:
 
     cli.add_command(batch)
     cli.add_command(detect)
+    cli.add_command(layers)
     cli.add_command(params)
     cli.add_command(report)
     cli.add_command(synth)

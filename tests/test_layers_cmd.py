@@ -1,0 +1,50 @@
+"""The layers as images: the fixed 8-bit mappings, a static scene at mid-gray, `afvnn layers`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+from click.testing import CliRunner
+from helpers import ground_approach_frames, write_video
+
+from afvnn_cli.cli.main import cli
+from afvnn_cli.layers import LAMINA_GAIN, layer_images, to_8bit
+from afvnn_cli.models.afvnn import AFVNNModel
+
+
+def test_fixed_mapping_by_hand() -> None:
+    got = to_8bit(np.array([-1.0, 0.0, 0.5, 2.0, -0.004]), 127.0)
+    assert got.tolist() == [1, 128, 192, 255, 127]  # 128 + 63.5 rounds to even: 192
+    assert got.dtype == np.uint8
+
+
+def test_layers_after_a_step_and_a_static_scene_is_mid_gray() -> None:
+    model = AFVNNModel()
+    frames = ground_approach_frames(50)
+    for _ in range(3):
+        model.step(frames[0][None])  # the same image: nothing moves
+    still = layer_images(model, frames[0])
+    assert (still["lamina"] == 128).all() and (still["medulla"] == 128).all()
+    for f in frames[:45]:
+        model.step(f[None])
+    moving = layer_images(model, frames[44])
+    assert np.array_equal(moving["retina"], frames[44])
+    assert moving["lamina"].shape == (96, 96) and moving["medulla"].shape == (32, 32)
+    x = model.network._buf.front.x[0]
+    assert np.array_equal(moving["lamina"], to_8bit(x, LAMINA_GAIN))
+    assert moving["lamina"].std() > 1 and moving["direction"].shape == (256, 256, 3)
+    assert moving["direction"].any()
+
+
+def test_layers_command(tmp_path: Path) -> None:
+    video = write_video(tmp_path / "ball.avi", ground_approach_frames(50))
+    png = tmp_path / "layers.png"
+    res = CliRunner().invoke(cli, ["layers", str(video), "--frame", "45", "--png", str(png)])
+    assert res.exit_code == 0, res.output
+    assert cv2.imread(str(png)).shape == (340, 1200, 3)
+    res = CliRunner().invoke(cli, ["layers", str(video), "--frame", "99", "--png",
+                                   str(tmp_path / "x.png")], prog_name="afvnn")
+    assert res.exit_code == 2 and res.stderr == "afvnn: error: ball.avi has no frame 99\n"
+    assert not (tmp_path / "x.png").exists()
