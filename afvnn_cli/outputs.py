@@ -202,6 +202,8 @@ class Outputs:
     truth: list[Region] | None = None
     note: TitleNote | None = None
     mcap_frames: bool = False
+    #: Per model, what draws its layers into its MCAP (``--mcap-layers``); absent: none.
+    mcap_layers: Mapping[str, Any] | None = None
 
     @classmethod
     def at_stem(cls, stem: str | None, kinds: Sequence[str], models: Sequence[str],
@@ -266,7 +268,8 @@ class Outputs:
                 if kind == "csv":
                     mine.append(CSVWriter(path))
                 elif kind == "mcap":
-                    mine.append(MCAPWriter(path, frames=self.mcap_frames))
+                    mine.append(MCAPWriter(path, frames=self.mcap_frames,
+                                           layers=(self.mcap_layers or {}).get(m)))
                 else:
                     mine.append(PlotWriter(path, self.truth, self.note))
             out.append(mine)

@@ -37,7 +37,8 @@ def mcaps(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     d = tmp_path_factory.mktemp("fox")
     video = write_video(d / "ground.avi", ground_approach_frames(60), 25.0)
     res = CliRunner().invoke(cli, ["detect", str(video), "--model", "afvnn,lgmd", "--mcap",
-                                   str(d / "run.mcap"), "--mcap-frames", "-q"])
+                                   str(d / "run.mcap"), "--mcap-frames", "--mcap-layers",
+                                   "-q"])
     assert res.exit_code == 0, res.output
     return {"afvnn": d / "run.afvnn.mcap", "lgmd": d / "run.lgmd.mcap"}
 
@@ -62,6 +63,8 @@ def test_every_schema_afvnn_writes_passes_foxglove_rule(mcaps: dict[str, Path]) 
     assert seen[("lgmd", SIGNALS_TOPIC)] == "afvnn.Signals.lgmd"
     assert seen[("afvnn", ALARM_TOPIC)] == "afvnn.Alarm"
     assert seen[("afvnn", FRAME_TOPIC)] == "foxglove.RawImage"
+    for layer in ("retina", "lamina", "medulla", "direction"):
+        assert seen[("afvnn", f"/afvnn/layer/{layer}")] == "foxglove.RawImage"
 
 
 def test_the_rule_refuses_what_foxglove_refuses() -> None:

@@ -48,3 +48,38 @@ def test_layers_command(tmp_path: Path) -> None:
                                    str(tmp_path / "x.png")], prog_name="afvnn")
     assert res.exit_code == 2 and res.stderr == "afvnn: error: ball.avi has no frame 99\n"
     assert not (tmp_path / "x.png").exists()
+
+
+def test_mcap_layers_topics(tmp_path: Path) -> None:
+    import base64
+    import json
+
+    from mcap.reader import make_reader
+
+    video = write_video(tmp_path / "ball.avi", ground_approach_frames(20))
+    path = tmp_path / "run.mcap"
+    res = CliRunner().invoke(cli, ["detect", str(video), "--mcap", str(path), "--mcap-frames",
+                                   "--mcap-layers", "-q"])
+    assert res.exit_code == 0, res.output
+    with path.open("rb") as f:
+        got: dict[str, list] = {}
+        for schema, channel, message in make_reader(f).iter_messages():
+            assert schema.name != "foxglove.RawImage" or json.loads(schema.data)["title"]
+            got.setdefault(channel.topic, []).append(json.loads(message.data))
+    sizes = {"retina": (128, 128, "mono8"), "lamina": (96, 96, "mono8"),
+             "medulla": (32, 32, "mono8"), "direction": (256, 256, "bgr8")}
+    for name, (w, h, enc) in sizes.items():
+        msgs = got[f"/afvnn/layer/{name}"]
+        assert len(msgs) == 20
+        assert all((m["width"], m["height"], m["encoding"]) == (w, h, enc) for m in msgs)
+    # The retina panel is the model's input, as /afvnn/frame logs it.
+    assert [m["data"] for m in got["/afvnn/layer/retina"]] == [m["data"] for m in
+                                                               got["/afvnn/frame"]]
+    first = np.frombuffer(base64.b64decode(got["/afvnn/layer/lamina"][0]["data"]), np.uint8)
+    assert (first == 128).all()  # the first frame: no change yet, mid-gray
+    plain = tmp_path / "plain.mcap"
+    res = CliRunner().invoke(cli, ["detect", str(video), "--mcap", str(plain), "-q"])
+    assert res.exit_code == 0
+    with plain.open("rb") as f:
+        topics = {c.topic for c in make_reader(f).get_summary().channels.values()}
+    assert not any(t.startswith("/afvnn/layer") for t in topics)

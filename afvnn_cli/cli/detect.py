@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 import sys
 from pathlib import Path
@@ -18,7 +19,9 @@ from afvnn_cli.errors import EXIT_INTERRUPTED, VideoTruncatedError
 from afvnn_cli.evaluation.document import score_to_dict
 from afvnn_cli.evaluation.metrics import clip_warnings, score_video
 from afvnn_cli.labels import read_labels
+from afvnn_cli.layers import layer_images
 from afvnn_cli.models import build_models
+from afvnn_cli.models.afvnn import AFVNNModel
 from afvnn_cli.outputs import Outputs, check_clashes, file_stem, named_paths, output_dir
 from afvnn_cli.pipeline import RunResult, run_models
 from afvnn_cli.version import __version__
@@ -146,6 +149,10 @@ def score_note(truth: list[Region]) -> TitleNote:
               help="Also log the model-size input frames (foxglove.RawImage) on /afvnn/frame.")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
               help="Write a PNG plot: membrane potential, threshold, spikes, regions, direction.")
+@click.option("--mcap-layers", is_flag=True,
+              help="Also log AFVNN's layers as foxglove.RawImage on /afvnn/layer/retina "
+                   "(128x128), lamina (96x96), medulla (32x32) and direction (the 25 blocks' "
+                   "arrows), with the fixed 8-bit mappings of afvnn_cli/layers.py.")
 @click.option("--video", "video_path", type=click.Path(dir_okay=False),
               help="Write the input video annotated: a red border while alarmed, a strip "
                    "chart of potential and threshold with spike ticks, the direction arrow "
@@ -167,7 +174,7 @@ def score_note(truth: list[Region]) -> TitleNote:
                              "default: the bag's only image topic. Needs 'afvnn[ros]'.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar and no summary.")
 def detect(source: str, model_names: list[str], tables: dict[str, Any], csv_path: str | None,
-           mcap_path: str | None, mcap_frames: bool,
+           mcap_path: str | None, mcap_frames: bool, mcap_layers: bool,
            plot_path: str | None, video_path: str | None, out_dir: str | None,
            labels_file: str | None,
            json_path: str | None, topic: str | None, quiet: bool) -> None:
@@ -181,6 +188,8 @@ def detect(source: str, model_names: list[str], tables: dict[str, Any], csv_path
     """
     if mcap_frames and not (mcap_path or out_dir):
         raise click.UsageError("--mcap-frames needs --mcap or --out")
+    if mcap_layers and not (mcap_path or out_dir):
+        raise click.UsageError("--mcap-layers needs --mcap or --out")
     if labels_file and not (plot_path or out_dir or json_path or video_path):
         raise click.UsageError("--labels is used by the plot, the video and the JSON "
                                "summary; give --plot, --video, --out or --json")
@@ -199,7 +208,9 @@ def detect(source: str, model_names: list[str], tables: dict[str, Any], csv_path
                              # --out never adds a video on its own: only when asked.
                              **({"video": video_path} if video_path else {})})
         outputs = Outputs(paths, tuple(model_names), truth,
-                          score_note(truth) if truth is not None else None, mcap_frames)
+                          score_note(truth) if truth is not None else None, mcap_frames,
+                          {m.name: functools.partial(layer_images, m) for m in models
+                           if isinstance(m, AFVNNModel)} if mcap_layers else None)
         given = {k for k, p in (("csv", csv_path), ("mcap", mcap_path), ("plot", plot_path),
                                 ("video", video_path)) if p}
         inputs = {"SOURCE": [source] if Path(source).exists() else [],

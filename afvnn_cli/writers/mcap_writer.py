@@ -60,6 +60,8 @@ from afvnn_cli.writers.base import RunInfo
 SIGNALS_TOPIC = "/afvnn/signals"
 ALARM_TOPIC = "/afvnn/alarm"
 FRAME_TOPIC = "/afvnn/frame"
+#: ``--mcap-layers``: ``/afvnn/layer/{retina,lamina,medulla,direction}``, foxglove.RawImage.
+LAYER_TOPIC = "/afvnn/layer"
 METADATA_NAME = "afvnn"
 FRAME_ID = "afvnn_input"
 
@@ -210,9 +212,12 @@ class MCAPWriter:
         Also log each model-size input frame on ``/afvnn/frame``.
     """
 
-    def __init__(self, path: str | os.PathLike[str], frames: bool = False):
+    def __init__(self, path: str | os.PathLike[str], frames: bool = False,
+                 layers: Callable[[np.ndarray], dict[str, np.ndarray]] | None = None):
         self.path = check_writable(path)
         self.frames = frames
+        # Called per frame only when given: the layers as 8-bit images (afvnn_cli.layers).
+        self.layers = layers
         self._file: AtomicFile | None = None
 
     def open(self, info: RunInfo) -> None:
@@ -227,6 +232,7 @@ class MCAPWriter:
             self._channel(ALARM_TOPIC, ALARM_SCHEMA) if "alarm" in info.columns else None
         )
         self._frame = self._channel(FRAME_TOPIC, RAW_IMAGE_SCHEMA) if self.frames else None
+        self._layer_channels: dict[str, int] = {}
         self._count = 0
         self._last: dict[str, Any] | None = None
         self._region_start: dict[str, Any] | None = None
@@ -256,6 +262,13 @@ class MCAPWriter:
             self._alarm_change(record)
         if self._frame is not None and frame is not None:
             self._add(self._frame, time_s, self._raw_image(frame, time_s), index)
+        if self.layers is not None and frame is not None:
+            for name, image in self.layers(frame).items():
+                if name not in self._layer_channels:
+                    self._layer_channels[name] = self._channel(f"{LAYER_TOPIC}/{name}",
+                                                               RAW_IMAGE_SCHEMA)
+                self._add(self._layer_channels[name], time_s, self._raw_image(image, time_s),
+                          index)
         self._count += 1
         self._last = record
 
@@ -286,13 +299,14 @@ class MCAPWriter:
     def _raw_image(self, frame: np.ndarray, time_s: float) -> dict[str, Any]:
         img = np.ascontiguousarray(frame, dtype=np.uint8)
         sec, nsec = divmod(to_nanoseconds(time_s), 1_000_000_000)
+        colour = img.ndim == 3
         return {
             "timestamp": {"sec": sec, "nsec": nsec},
             "frame_id": FRAME_ID,
             "width": int(img.shape[1]),
             "height": int(img.shape[0]),
-            "encoding": "mono8",
-            "step": int(img.shape[1]),
+            "encoding": "bgr8" if colour else "mono8",
+            "step": int(img.shape[1]) * (3 if colour else 1),
             "data": base64.b64encode(img.tobytes()).decode("ascii"),
         }
 
