@@ -30,6 +30,7 @@ from afvnn_cli.labels import Labels
 from afvnn_cli.models import PRIMARY, build_models
 from afvnn_cli.outputs import Outputs
 from afvnn_cli.pipeline import frame_size, run_clip, run_models
+from afvnn_cli.rosbag import holds_images, is_bag
 
 VIDEO_EXTENSIONS = frozenset(
     (".mp4", ".avi", ".mov", ".mkv", ".m4v", ".mpg", ".mpeg", ".wmv", ".webm")
@@ -107,7 +108,10 @@ class Entry:
 
 
 def find_videos(folder: str | Path) -> list[Path]:
-    """Video files under ``folder`` (recursive, extension case-insensitive), sorted by path.
+    """Video files and ROS 2 bags under ``folder``, recursively, sorted by path.
+
+    Extensions are case-insensitive; an ``.mcap`` counts when it holds a ROS 2 image
+    topic, so afvnn's own MCAP outputs are not taken for bags.
 
     Raises
     ------
@@ -119,8 +123,9 @@ def find_videos(folder: str | Path) -> list[Path]:
         what = "not a directory" if folder.exists() else "folder not found"
         raise VideoError(f"{what}: {folder}")
     try:
-        found = [p for p in folder.rglob("*")
-                 if p.suffix.lower() in VIDEO_EXTENSIONS and p.is_file()]
+        found = [p for p in folder.rglob("*") if p.is_file() and (
+            p.suffix.lower() in VIDEO_EXTENSIONS
+            or (p.suffix.lower() == ".mcap" and holds_images(p)))]
     except OSError as exc:
         raise VideoError(f"cannot list {folder}: {exc.strerror or exc}") from None
     return sorted(found, key=lambda p: p.relative_to(folder).as_posix())
@@ -227,7 +232,7 @@ def _cached(task: VideoTask, size: tuple[int, int]) -> ClipFrames | None:
     A video that cannot be decoded whole is never cached; it runs the uncached way,
     which keeps the frames before the damage and reports it as without a cache.
     """
-    if task.cache is None:
+    if task.cache is None or is_bag(task.path):  # the cache decodes with OpenCV
         return None
     try:
         return load_frames(task.path, size=size, cache_dir=task.cache, decode_threads=1)

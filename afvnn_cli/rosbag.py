@@ -67,6 +67,25 @@ def image_topics(path: str | os.PathLike[str]) -> dict[str, str]:
             and summary.schemas[c.schema_id].name in (IMAGE, COMPRESSED)}
 
 
+def holds_images(path: str | os.PathLike[str]) -> bool:
+    """Whether ``path`` is an MCAP with a ROS 2 image topic: what ``afvnn batch`` reads.
+
+    Read from the summary alone, without mcap-ros2-support, so that afvnn's own MCAP
+    outputs in a folder (no image topic) are not taken for bags, while a bag still is
+    when the optional reader is missing (its run then says how to install it).
+    """
+    from mcap.reader import make_reader
+
+    try:
+        with open(path, "rb") as f:
+            summary = make_reader(f).get_summary()
+    except Exception:  # the mcap reader raises several kinds on a damaged file
+        return False
+    return summary is not None and any(
+        s.name in (IMAGE, COMPRESSED) and s.encoding == "ros2msg"
+        for s in summary.schemas.values())
+
+
 def choose_topic(path: str | os.PathLike[str], topic: str | None) -> str:
     """The image topic to read, by the module's topic rule.
 

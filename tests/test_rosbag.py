@@ -111,3 +111,25 @@ def test_an_mcap_that_is_not_a_bag_is_one_clear_line(tmp_path: Path) -> None:
     assert res.exit_code == 2
     assert res.stderr == ("afvnn: error: signals.mcap: no image topic (image topics: none); "
                           "choose one with --topic\n")
+
+
+def test_batch_reads_the_bags_of_a_folder_and_not_afvnn_outputs(tmp_path: Path) -> None:
+    folder = tmp_path / "runs"
+    folder.mkdir()
+    bag = write_bag(folder / "drive.mcap", {"/camera/image_raw": "mono8"})
+    video = write_video(folder / "v.avi", frames())
+    runner = CliRunner()
+    # afvnn's own MCAP output in the same folder has no image topic: not a bag to read.
+    assert runner.invoke(cli, ["detect", str(video), "--mcap", str(folder / "v.mcap"),
+                               "-q"]).exit_code == 0
+    labels = tmp_path / "labels.csv"
+    labels.write_text("video,start_frame,end_frame\ndrive.mcap,30,45\nv.avi,30,45\n")
+    res = runner.invoke(cli, ["batch", str(folder), "--labels", str(labels), "--jobs", "1",
+                              "-q", "--json", str(tmp_path / "r.json")], prog_name="afvnn")
+    assert res.exit_code in (0, 1), res.output
+    doc = json.loads((tmp_path / "r.json").read_text())
+    assert sorted(v["name"] for v in doc["videos"]) == ["drive.mcap", "v.avi"]
+    row = next(v for v in doc["videos"] if v["name"] == "drive.mcap")
+    assert row["status"] == "ok" and row["frames"] == 50
+    expected = afvnn_cli.collision_regions(afvnn_cli.detect(bag))
+    assert [tuple(r) for r in row["models"]["afvnn"]["detected"]] == expected
