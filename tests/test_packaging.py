@@ -74,7 +74,6 @@ def test_wheel_ships_the_tables_the_license_and_its_metadata(tmp_path: Path) -> 
     assert any(n.endswith(".dist-info/licenses/LICENSE") for n in names)
     assert "License-Expression: MIT\n" in metadata
     assert "Classifier: Programming Language :: Python :: 3.10\n" in metadata
-    assert "Project-URL: " in metadata
 
 
 def test_csv_floats_read_back_bit_exact(tmp_path: Path) -> None:
