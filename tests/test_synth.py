@@ -12,7 +12,7 @@ import cv2
 import numpy as np
 import pytest
 from click.testing import CliRunner, Result
-from helpers import REAL_CLIPS
+from helpers import REAL_CLIPS, read_video
 
 from afvnn_cli.cli.main import cli
 from afvnn_cli.labels import read_labels
@@ -35,16 +35,9 @@ def frames_of(name: str, **kwargs: object) -> list[np.ndarray]:
 
 
 def decode(path: Path) -> tuple[list[np.ndarray], float]:
-    cap = cv2.VideoCapture(str(path))
-    fps = cap.get(cv2.CAP_PROP_FPS)
-    frames = []
-    while True:
-        ok, image = cap.read()
-        if not ok:
-            break
-        frames.append(cv2.cvtColor(image, cv2.COLOR_BGR2GRAY))
-    cap.release()
-    return frames, fps
+    """Every frame of ``path`` in gray, and the container's fps."""
+    frames, fps = read_video(path)
+    return [cv2.cvtColor(image, cv2.COLOR_BGR2GRAY) for image in frames], fps
 
 
 def coverage(frame: np.ndarray, bg: float = 200.0, obj: float = 0.0) -> np.ndarray:
