@@ -31,13 +31,18 @@ from afvnn_cli.batch import (
     match_labels,
     video_row,
 )
-from afvnn_cli.cli.common import STDOUT, err_console, out_console, progress_enabled
+from afvnn_cli.cli.common import (
+    STDOUT,
+    cache_folder,
+    err_console,
+    out_console,
+    progress_enabled,
+)
 from afvnn_cli.cli.model_options import model_options, parameter_files
 from afvnn_cli.errors import (
     EXIT_INTERRUPTED,
     EXIT_PROCESSING,
     LabelsError,
-    OutputError,
     VideoError,
 )
 from afvnn_cli.evaluation.document import Document, Status, build_document, read_json, write_json
@@ -136,17 +141,6 @@ def batch_progress(enabled: bool, entries: list[Entry]
             bar.advance(videos)
 
         yield on_frames, on_video
-
-
-def _prepare_dir(folder: str, what: str) -> Path:
-    """``folder`` created if missing, and checked writable before any work."""
-    path = Path(folder)
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OutputError(f"cannot create {what} {path}: {exc.strerror or exc}") from None
-    check_writable(path / "probe")
-    return path
 
 
 def _entries(folder: str, labels_path: str) -> list[Entry]:
@@ -274,7 +268,7 @@ def batch(ctx: click.Context, folder: str, labels_path: str, out_dir: str | None
     if outputs and not out_dir:
         raise click.UsageError("--csv, --mcap, --plot and --video need --out DIR")
     with output_dir(out_dir) as out:
-        cache = str(_prepare_dir(cache_dir, "cache folder")) if cache_dir else None
+        cache = str(cache_folder(cache_dir)) if cache_dir else None
         entries = _entries(folder, labels_path)
         runnable = [e for e in entries if e.path is not None]
         stems = output_stems([e.name for e in runnable], out) if out and outputs else {}

@@ -4,13 +4,16 @@ from __future__ import annotations
 
 import os
 import sys
+from pathlib import Path
 
 from rich.console import Console, ConsoleDimensions
 
+from afvnn_cli.atomic import check_writable
+from afvnn_cli.errors import OutputError
 from afvnn_cli.progress import err_console, frame_progress
 
-__all__ = ["STDOUT", "console", "err_console", "frame_progress", "in_ci", "out_console",
-           "progress_enabled"]
+__all__ = ["STDOUT", "cache_folder", "console", "err_console", "frame_progress", "in_ci",
+           "out_console", "progress_enabled"]
 
 #: The output path that means standard output (``--csv -``, ``--json -``).
 STDOUT = "-"
@@ -54,3 +57,14 @@ def in_ci() -> bool:
 def progress_enabled(quiet: bool) -> bool:
     """A progress bar only for a person at a terminal: not with --quiet, in CI or in a pipe."""
     return not quiet and not in_ci() and sys.stderr.isatty()
+
+
+def cache_folder(folder: str) -> Path:
+    """``--cache``'s folder, created if missing and checked writable before any work."""
+    path = Path(folder)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"cannot create cache folder {path}: {exc.strerror or exc}") from None
+    check_writable(path / "probe")
+    return path

@@ -20,7 +20,7 @@ from rich.progress import (
 )
 
 from afvnn_cli.atomic import check_writable
-from afvnn_cli.cli.common import console, err_console, progress_enabled
+from afvnn_cli.cli.common import cache_folder, console, err_console, progress_enabled
 from afvnn_cli.errors import EXIT_INTERRUPTED, OutputError
 from afvnn_cli.evaluation.objectives import OBJECTIVES, Objective, parse_warning
 from afvnn_cli.models import MODELS, make_model, model_class
@@ -70,17 +70,6 @@ def _check_outputs(outputs: dict[str, str | None], inputs: dict[str, list[str]])
     for option, path in outputs.items():
         if path and option != "--storage":
             check_writable(path)
-
-
-def cache_folder(folder: str) -> Path:
-    """``folder`` created if missing, and checked writable before any work."""
-    path = Path(folder)
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OutputError(f"cannot create cache folder {path}: {exc.strerror or exc}") from None
-    check_writable(path / "probe")
-    return path
 
 
 @contextmanager
