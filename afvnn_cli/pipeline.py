@@ -22,6 +22,7 @@ from afvnn_cli.frames_in import ARRAY_SOURCE, first_image, frame_stack, is_in_me
 from afvnn_cli.frames_in import frames as in_memory_frames
 from afvnn_cli.interrupt import between_frames
 from afvnn_cli.models import PRIMARY, Model, make_model
+from afvnn_cli.models.base import tell_frame_rate
 from afvnn_cli.models.registry import as_table
 from afvnn_cli.progress import frame_progress
 from afvnn_cli.regions import regions_from_flags
@@ -162,10 +163,7 @@ def run_frames_multi(
                 sink.open(info)
                 mine.append(sink)
         for model, info in zip(models, infos, strict=True):
-            # A model whose windows run in seconds needs the source's frame rate.
-            set_frame_rate = getattr(model, "set_frame_rate", None)
-            if set_frame_rate is not None:
-                set_frame_rate(info.fps)
+            tell_frame_rate(model, info.fps)
         start = time.perf_counter()
         try:
             lanes = [(model, ks, ks[2:], store,

@@ -56,7 +56,7 @@ class GrowthRate:
 
     def step(self, medulla_sum: np.ndarray) -> np.ndarray:
         """Feed ``sum M`` per stream, shape ``(B,)``; returns ``g`` in 1/s, shape ``(B,)``."""
-        self._logs = np.roll(self._logs, -1, axis=0)
+        self._logs[:-1] = self._logs[1:]  # oldest first, shifted in place
         self._logs[-1] = np.log(np.maximum(medulla_sum, 0.0) + self._floor)
         self._seen += 1
         if self._seen < len(self._logs):

@@ -67,6 +67,17 @@ class Model(Protocol):
         ...
 
 
+def tell_frame_rate(model: Any, fps: float | None) -> None:
+    """Give ``model`` its source's frame rate before the first frame, if it uses one.
+
+    Optional in the protocol: a model whose windows run in seconds (AFVNN's
+    ``set_frame_rate``) needs it; one that counts frames has no such method.
+    """
+    set_frame_rate = getattr(model, "set_frame_rate", None)
+    if set_frame_rate is not None:
+        set_frame_rate(fps)
+
+
 def check_frames(frames: Any, size: tuple[int, int] | None, batch: int,
                  model: str) -> np.ndarray:
     """``frames`` as given, if it is the ``(batch, height, width)`` stack a model's step reads.

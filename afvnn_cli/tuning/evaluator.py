@@ -20,6 +20,7 @@ import numpy as np
 from afvnn_cli.evaluation.metrics import VideoScore, score_video
 from afvnn_cli.executors import sigint_ignored, start_method
 from afvnn_cli.models import make_model
+from afvnn_cli.models.base import tell_frame_rate
 from afvnn_cli.regions import regions_from_flags
 from afvnn_cli.tuning.clips import Clip, Region
 
@@ -34,9 +35,7 @@ def alarm_regions(model: str, params: Any, frames: np.ndarray,
     (a model whose windows run in seconds needs it).
     """
     m = make_model(model, params)
-    set_frame_rate = getattr(m, "set_frame_rate", None)
-    if set_frame_rate is not None:
-        set_frame_rate(fps)
+    tell_frame_rate(m, fps)
     flags = np.empty(len(frames), dtype=bool)
     for i, frame in enumerate(frames):
         flags[i] = m.step(frame[None])["alarm"][0]
