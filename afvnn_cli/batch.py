@@ -231,8 +231,11 @@ def _cached(task: VideoTask, size: tuple[int, int]) -> ClipFrames | None:
 
     A video that cannot be decoded whole is never cached; it runs the uncached way,
     which keeps the frames before the damage and reports it as without a cache.
+    Bags (the cache decodes with OpenCV) and tasks writing the annotated video
+    (the cache keeps only the retina's gray, not the input's colour and size)
+    read the input itself.
     """
-    if task.cache is None or is_bag(task.path):  # the cache decodes with OpenCV
+    if task.cache is None or is_bag(task.path) or "video" in task.outputs:
         return None
     try:
         return load_frames(task.path, size=size, cache_dir=task.cache, decode_threads=1)

@@ -1,10 +1,10 @@
 """Frames that are already in memory: a NumPy array or any iterable of images.
 
 The notebook's source: ``detect(np_array)``, ``detect(list_of_images)`` or a
-generator. Each image is made what a decoded video frame is made (gray, then
-the model's size; :func:`afvnn_cli.video.gray`, :func:`~afvnn_cli.video.resize`),
-so an array of a video's frames gives the same result as the video file.
-Colour images are read in OpenCV's channel order (BGR), as decoded video is.
+generator. Each image is made what a decoded video frame is made
+(:func:`afvnn_cli.video.make_frame`: gray, then the model's size), so an array
+of a video's frames gives the same result as the video file. Colour images are
+read in OpenCV's channel order (BGR), as decoded video is.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from afvnn_cli.video import Frame, gray, resize
+from afvnn_cli.video import Frame, frame_time, make_frame
 
 #: The name runs from in-memory frames carry (RunInfo.source, plot titles).
 ARRAY_SOURCE = "frames"
@@ -62,10 +62,11 @@ def first_image(images: Iterator[Any]) -> np.ndarray:
 
 
 def frames(first: np.ndarray, rest: Iterator[Any], size: tuple[int, int],
-           fps: float | None) -> Iterator[Frame]:
+           fps: float | None, colour: bool = False) -> Iterator[Frame]:
     """Number, time and convert ``first`` then ``rest`` as the video reader does its images.
 
-    Every image must have the first one's size, as a video's frames do.
+    Every image must have the first one's size, as a video's frames do. With
+    ``colour`` each frame keeps its image as BGR (a gray one as gray BGR).
     """
     shape = first.shape[:2]
     for index, image in enumerate(_chain(first, rest)):
@@ -73,8 +74,7 @@ def frames(first: np.ndarray, rest: Iterator[Any], size: tuple[int, int],
         if image.shape[:2] != shape:
             raise ValueError(f"frame {index}: {image.shape[1]}x{image.shape[0]}, but the first "
                              f"frame is {shape[1]}x{shape[0]}")
-        image = gray(image)
-        yield Frame(index, index / fps if fps else float(index), resize(image, size), image)
+        yield make_frame(index, frame_time(index, fps), image, size, colour)
 
 
 def _chain(first: np.ndarray, rest: Iterator[Any]) -> Iterator[Any]:

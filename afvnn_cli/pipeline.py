@@ -8,7 +8,6 @@ LGMD baseline side by side.
 from __future__ import annotations
 
 import functools
-import itertools
 import os
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
@@ -26,17 +25,16 @@ from afvnn_cli.models.base import tell_frame_rate
 from afvnn_cli.models.registry import as_table
 from afvnn_cli.progress import frame_progress
 from afvnn_cli.regions import regions_from_flags
-from afvnn_cli.rosbag import bag_fps, bag_images, choose_topic, is_bag
+from afvnn_cli.rosbag import BagSource, is_bag
 from afvnn_cli.version import __version__
 from afvnn_cli.video import (
     Frame,
     LiveFeed,
     VideoSource,
-    describe_source,
     frame_time,
     gray,
+    make_frame,
     prefetch,
-    resize,
 )
 from afvnn_cli.writers.base import RunInfo, Sink
 
@@ -257,18 +255,9 @@ def run_bag(path: str | os.PathLike[str], models: Sequence[Model],
     VideoError
         Not a bag, no such image topic, no images, an unreadable image.
     """
-    chosen = choose_topic(path, topic)
-    stream = bag_images(path, chosen)
-    head = list(itertools.islice(stream, 10))
-    if not head:
-        raise VideoError(f"{describe_source(path)}: no messages on {chosen}")
-    height, width = head[0][1].shape[:2]
-    infos = _infos(describe_source(path), bag_fps([t for t, _ in head]), width, height, None,
-                   models)
-    size = frame_size(models)
-    frames = (Frame(i, t, resize(image, size), image)
-              for i, (t, image) in enumerate(itertools.chain(head, stream)))
-    return run_frames_multi(frames, infos, models, sinks_per_model, progress)
+    bag = BagSource(path, topic, frame_size(models), wants_source(sinks_per_model))
+    infos = _infos(bag.name, bag.fps, bag.input_width, bag.input_height, None, models)
+    return run_frames_multi(iter(bag), infos, models, sinks_per_model, progress)
 
 
 def run_in_memory(
@@ -291,8 +280,9 @@ def run_in_memory(
     first = first_image(images)
     count = len(stack) if isinstance(stack, np.ndarray | list | tuple) else None
     infos = _infos(ARRAY_SOURCE, fps, first.shape[1], first.shape[0], count, models)
-    return run_frames_multi(in_memory_frames(first, images, size, fps), infos, models,
-                            _sinks(models, sinks_per_model), progress)
+    sinks_per_model = _sinks(models, sinks_per_model)
+    frames = in_memory_frames(first, images, size, fps, wants_source(sinks_per_model))
+    return run_frames_multi(frames, infos, models, sinks_per_model, progress)
 
 
 def run_models(
@@ -324,7 +314,8 @@ def run_models(
     sinks_per_model = _sinks(models, sinks_per_model)
     if is_bag(source):
         return run_bag(source, models, sinks_per_model, progress, topic)
-    video = VideoSource(source, frame_size(models), decode_threads)
+    colour = wants_source(sinks_per_model)
+    video = VideoSource(source, frame_size(models), decode_threads, colour)
     if video.is_live:
         return run_live(video.images(), models, sinks_per_model, progress, fps=video.fps,
                         name=video.name)
@@ -334,7 +325,9 @@ def run_models(
     # decodes and converts to gray, the resize runs here (the split measured fastest,
     # docs/performance.md); two hand-overs of at most ~2 MiB of images each bound the
     # queue's memory, and many small frames go over in one.
-    batch = max(1, _HAND_OVER_BYTES // max(1, video.input_width * video.input_height))
+    pixel_bytes = 3 if colour else 1
+    batch = max(1, _HAND_OVER_BYTES // max(1, video.input_width * video.input_height
+                                           * pixel_bytes))
     images = (prefetch(video.images(), depth=2, batch=batch) if decode_ahead
               else video.images())
     it = video.frames(images)
@@ -372,7 +365,9 @@ def run_live(
     """
     size = frame_size(models)
     sinks_per_model = _sinks(models, sinks_per_model)
-    feed = LiveFeed(map(gray, images), depth)
+    colour = wants_source(sinks_per_model)
+    # Converted to gray on the feed's thread, unless a sink shows the input in colour.
+    feed = LiveFeed(images if colour else map(gray, images), depth)
     stream = iter(feed)
     try:
         # The first frame, before any output is opened: its size is the source's.
@@ -381,7 +376,7 @@ def run_live(
             raise VideoError(f"no frames could be read from {name}")
         height, width = first[1].shape[:2]
         infos = _infos(name, fps, width, height, None, models)
-        frames = (Frame(index, frame_time(index, fps), resize(image, size), image)
+        frames = (make_frame(index, frame_time(index, fps), image, size, colour)
                   for index, image in _chain(first, stream))
         return run_frames_multi(frames, infos, models, sinks_per_model, progress, feed)
     finally:
@@ -429,6 +424,12 @@ def frame_size(models: Sequence[Model]) -> tuple[int, int]:
         got = ", ".join(f"{name} {w}x{h}" for name, (w, h) in sizes.items())
         raise ParamError(f"models read the video once and must share the frame size; got {got}")
     return next(iter(sizes.values()))
+
+
+def wants_source(sinks_per_model: Sequence[Sequence[Sink]]) -> bool:
+    """Whether a sink shows the input (``wants_source``): then frames keep their colour."""
+    return any(getattr(sink, "wants_source", False) for sinks in sinks_per_model
+               for sink in sinks)
 
 
 def _sinks(models: Sequence[Model], sinks_per_model: Sequence[Sequence[Sink]] | None

@@ -2,9 +2,12 @@
 
 Reads ``sensor_msgs/msg/Image`` (``mono8``, ``rgb8``, ``bgr8``) and
 ``sensor_msgs/msg/CompressedImage`` (JPEG, PNG) of one topic, in log order, as
-gray images; ``time_s`` is the message header's stamp (seconds since the
-epoch, as ROS keeps time), not the frame index over a frame rate. Like
-:mod:`afvnn_cli.video`, this module knows nothing of the model.
+gray images, or in colour (BGR, OpenCV's order: an ``rgb8`` image is
+reordered) when asked; ``time_s`` is the message header's stamp (seconds since
+the epoch, as ROS keeps time), not the frame index over a frame rate. Like
+:mod:`afvnn_cli.video`, this module knows nothing of the model;
+:class:`BagSource` is to a bag what :class:`~afvnn_cli.video.VideoSource` is to
+a video.
 
 Topic rule: with ``topic`` given it must be an image topic of the bag; without
 it, the bag's only image topic is read, and a bag with none or several is
@@ -13,6 +16,7 @@ refused with the list of its image topics.
 
 from __future__ import annotations
 
+import itertools
 import os
 from collections.abc import Iterator
 from pathlib import Path
@@ -21,9 +25,11 @@ import cv2
 import numpy as np
 
 from afvnn_cli.errors import VideoError
-from afvnn_cli.video import gray
+from afvnn_cli.video import Frame, describe_source, gray, make_frame
 
 IMAGE = "sensor_msgs/msg/Image"
+#: Messages whose header stamps estimate a bag's frame rate (:func:`bag_fps`).
+FPS_SAMPLE = 10
 COMPRESSED = "sensor_msgs/msg/CompressedImage"
 
 
@@ -109,8 +115,12 @@ def choose_topic(path: str | os.PathLike[str], topic: str | None) -> str:
     return next(iter(topics))
 
 
-def decode_image(msg: object, kind: str) -> np.ndarray:
+def decode_image(msg: object, kind: str, colour: bool = False) -> np.ndarray:
     """One Image or CompressedImage message as a uint8 gray image.
+
+    With ``colour``, as OpenCV holds images instead: a colour one in BGR order
+    (``rgb8`` reordered), a ``mono8`` one gray; :func:`~afvnn_cli.video.gray` of
+    it equals the image this returns without ``colour``.
 
     Raises
     ------
@@ -123,7 +133,7 @@ def decode_image(msg: object, kind: str) -> np.ndarray:
         if image is None:
             raise VideoError(f"cannot decode a CompressedImage of format "
                              f"{msg.format!r} (JPEG and PNG are read)")  # type: ignore[attr-defined]
-        return gray(image)
+        return image if colour else gray(image)
     enc = msg.encoding  # type: ignore[attr-defined]
     channels = {"mono8": 1, "rgb8": 3, "bgr8": 3}.get(enc)
     if channels is None:
@@ -132,20 +142,68 @@ def decode_image(msg: object, kind: str) -> np.ndarray:
     rows = np.frombuffer(bytes(msg.data), np.uint8).reshape(h, step)  # type: ignore[attr-defined]
     image = rows[:, : w * channels].reshape(h, w, channels) if channels == 3 else rows[:, :w]
     if enc == "rgb8":
-        return cv2.cvtColor(image, cv2.COLOR_RGB2GRAY)
+        return cv2.cvtColor(image, cv2.COLOR_RGB2BGR if colour else cv2.COLOR_RGB2GRAY)
     if enc == "bgr8":
-        return cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
+        return np.ascontiguousarray(image) if colour else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
     return np.ascontiguousarray(image)
 
 
-def bag_images(path: str | os.PathLike[str], topic: str) -> Iterator[tuple[float, np.ndarray]]:
-    """``(header time in seconds, gray image)`` of every message on ``topic``, in log order."""
+def bag_images(path: str | os.PathLike[str], topic: str,
+               colour: bool = False) -> Iterator[tuple[float, np.ndarray]]:
+    """``(header time in seconds, image)`` of every message on ``topic``, in log order.
+
+    The image is gray, or as :func:`decode_image` gives it with ``colour``.
+    """
     kind = image_topics(path)[topic]
     with open(path, "rb") as f:
         reader = _reader(f)
         for _, _, _, msg in reader.iter_decoded_messages(topics=[topic]):  # type: ignore[attr-defined]
             stamp = msg.header.stamp
-            yield stamp.sec + stamp.nanosec * 1e-9, decode_image(msg, kind)
+            yield stamp.sec + stamp.nanosec * 1e-9, decode_image(msg, kind, colour)
+
+
+class BagSource:
+    """The images of one topic of a bag as :class:`~afvnn_cli.video.Frame` objects.
+
+    The first :data:`FPS_SAMPLE` messages are read on opening: the input size and
+    the frame rate (:func:`bag_fps`) are known before the first frame is used,
+    and a topic without messages fails before any output is opened.
+
+    Parameters
+    ----------
+    path
+        The bag.
+    topic
+        Its image topic; None: by the module's topic rule (:func:`choose_topic`).
+    size
+        Output (width, height) of every frame.
+    colour
+        Keep each frame as decoded (BGR, own size) in ``Frame.source``.
+
+    Raises
+    ------
+    VideoError
+        As :func:`choose_topic`; no messages on the topic; an unreadable image.
+    """
+
+    frame_count: int | None = None
+
+    def __init__(self, path: str | os.PathLike[str], topic: str | None = None,
+                 size: tuple[int, int] = (128, 128), colour: bool = False):
+        self.name = describe_source(path)
+        self.topic = choose_topic(path, topic)
+        self.size, self.colour = size, colour
+        self._stream = bag_images(path, self.topic, colour)
+        self._head = list(itertools.islice(self._stream, FPS_SAMPLE))
+        if not self._head:
+            raise VideoError(f"{self.name}: no messages on {self.topic}")
+        self.input_height, self.input_width = self._head[0][1].shape[:2]
+        self.fps = bag_fps([t for t, _ in self._head])
+
+    def __iter__(self) -> Iterator[Frame]:
+        images = itertools.chain(self._head, self._stream)
+        for index, (t, image) in enumerate(images):
+            yield make_frame(index, t, image, self.size, self.colour)
 
 
 def bag_fps(times: list[float]) -> float | None:

@@ -2,6 +2,9 @@
 
 This module knows nothing of the model. A :class:`VideoSource` yields one
 :class:`Frame` at a time, so memory stays constant whatever the video length.
+Asked for ``colour``, a source also keeps each frame as decoded, in BGR at its
+own size (:attr:`Frame.source`), for an output that shows the input; otherwise
+it converts to gray as it decodes and keeps nothing else.
 """
 
 from __future__ import annotations
@@ -29,8 +32,9 @@ T = TypeVar("T")
 class Frame:
     """One decoded frame: 0-based index, timestamp in seconds, uint8 gray image.
 
-    ``source`` is the gray image at the video's own size before the resize (the
-    same array, not a copy), for an output that shows the input (``--video``).
+    ``gray`` is what the model reads (its size, gray). ``source`` is the frame as
+    decoded, uint8 BGR at the input's own size (a gray input as BGR), for an output
+    that shows the input (``--video``); None unless the source was asked for colour.
     """
 
     index: int
@@ -39,12 +43,17 @@ class Frame:
     source: np.ndarray | None = None
 
 
+def _uint8(image: np.ndarray) -> np.ndarray:
+    if image.dtype == np.uint16:
+        return (image >> 8).astype(np.uint8)
+    if image.dtype != np.uint8:
+        return np.clip(image, 0, 255).astype(np.uint8)
+    return image
+
+
 def gray(image: np.ndarray) -> np.ndarray:
     """Any decoded image (gray, BGR, BGRA; 8 or 16 bit) as uint8 gray of its own size."""
-    if image.dtype == np.uint16:
-        image = (image >> 8).astype(np.uint8)
-    elif image.dtype != np.uint8:
-        image = np.clip(image, 0, 255).astype(np.uint8)
+    image = _uint8(image)
     if image.ndim == 3:
         channels = image.shape[2]
         if channels == 4:
@@ -54,6 +63,32 @@ def gray(image: np.ndarray) -> np.ndarray:
         else:
             image = image[:, :, 0]
     return image
+
+
+def bgr(image: np.ndarray) -> np.ndarray:
+    """Any decoded image (gray, BGR, BGRA; 8 or 16 bit) as uint8 BGR of its own size.
+
+    A uint8 BGR image is returned as it is, not copied.
+    """
+    image = _uint8(image)
+    if image.ndim == 2 or image.shape[2] == 1:
+        return cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
+    if image.shape[2] == 4:
+        return cv2.cvtColor(image, cv2.COLOR_BGRA2BGR)
+    return image
+
+
+def make_frame(index: int, time_s: float, image: np.ndarray, size: tuple[int, int],
+               colour: bool = False) -> Frame:
+    """The :class:`Frame` of a decoded ``image``: gray at ``size`` for the model.
+
+    With ``colour`` the image is kept too, as BGR at its own size (``source``);
+    without, nothing but the model's frame is made. Every kind of source (video,
+    in-memory frames, bag, live feed) makes its frames here, so the model reads
+    the same gray whether or not colour is kept.
+    """
+    small = resize(gray(image), size)
+    return Frame(index, time_s, small, bgr(image) if colour else None)
 
 
 def resize(image: np.ndarray, size: tuple[int, int]) -> np.ndarray:
@@ -97,6 +132,10 @@ class VideoSource:
         What to open.
     size
         Output (width, height) of every frame.
+    decode_threads
+        See :meth:`_open`.
+    colour
+        Keep each frame as decoded (BGR, own size) in :attr:`Frame.source`.
 
     Raises
     ------
@@ -105,8 +144,9 @@ class VideoSource:
     """
 
     def __init__(self, source: str | int | os.PathLike[str], size: tuple[int, int] = (128, 128),
-                 decode_threads: int | None = None):
+                 decode_threads: int | None = None, colour: bool = False):
         self.source = _parse_source(source)
+        self.colour = colour
         self.name = describe_source(source)
         self.size = size
         is_file = isinstance(self.source, str) and "://" not in self.source
@@ -160,7 +200,9 @@ class VideoSource:
         return self.frames(self.images())
 
     def images(self) -> Generator[np.ndarray, None, None]:
-        """Yield the decoded images in decode order, in gray at the video's own size.
+        """Yield the decoded images in decode order at the video's own size.
+
+        In gray, converted as decoded; with :attr:`colour`, as OpenCV decodes them (BGR).
 
         Raises
         ------
@@ -176,7 +218,7 @@ class VideoSource:
                 ok, image = self._cap.read()
                 if not ok or image is None or image.size == 0:
                     break
-                yield gray(image)
+                yield image if self.colour else gray(image)
                 count += 1
         finally:
             self._cap.release()
@@ -196,18 +238,14 @@ class VideoSource:
         return not self._is_file
 
     def frames(self, images: Iterable[np.ndarray]) -> Generator[Frame, None, None]:
-        """Number, time and resize the gray images of :meth:`images` (perhaps read ahead).
+        """Number, time and resize the images of :meth:`images` (perhaps read ahead).
 
         Kept apart from decoding so that a reader thread can decode and convert to
         gray while the resize runs on the consumer's thread, beside the model: the
         work then splits more evenly over two cores (docs/performance.md).
         """
-        return self.numbered(enumerate(images))
-
-    def numbered(self, images: Iterable[tuple[int, np.ndarray]]) -> Generator[Frame, None, None]:
-        """As :meth:`frames`, for images that carry their frame number (a :class:`LiveFeed`)."""
-        for index, image in images:
-            yield Frame(index, self.time_of(index), resize(image, self.size), image)
+        for index, image in enumerate(images):
+            yield make_frame(index, self.time_of(index), image, self.size, self.colour)
 
     def close(self) -> None:
         self._cap.release()

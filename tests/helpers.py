@@ -193,3 +193,24 @@ def read_video(path: Path) -> tuple[list[np.ndarray], float]:
         frames.append(image)
     cap.release()
     return frames, fps
+
+
+def colour_strip(frames: Sequence[np.ndarray], colour: tuple[int, int, int]) -> list[np.ndarray]:
+    """Gray ``frames`` as BGR with their left quarter painted ``colour`` (BGR), every frame."""
+    out = []
+    for f in frames:
+        image = cv2.cvtColor(f, cv2.COLOR_GRAY2BGR)
+        image[:, : f.shape[1] // 4] = colour
+        out.append(image)
+    return out
+
+
+def strip_colour(image: np.ndarray) -> np.ndarray:
+    """The median BGR of a patch of the :func:`colour_strip` quarter that no overlay covers.
+
+    Mid-height (the frame text is at the top, the strip chart at the bottom), inside
+    the alarm border; the median ignores the 1-pixel outline of a winning block.
+    """
+    h, w = image.shape[:2]
+    patch = image[3 * h // 8: 5 * h // 8, 8: w // 4 - 4].reshape(-1, 3)
+    return np.median(patch, axis=0)

@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from click.testing import CliRunner
-from helpers import ground_approach_frames, write_video
+from helpers import colour_strip, ground_approach_frames, read_video, strip_colour, write_video
 
 import afvnn_cli
 from afvnn_cli.cli.main import cli
@@ -42,13 +42,17 @@ def _stamp(k: int) -> dict[str, int]:
     return {"sec": T0 + ns // 10**9, "nanosec": ns % 10**9}
 
 
-def write_bag(path: Path, topics: dict[str, str]) -> Path:
-    """A bag with one topic per entry: topic -> 'mono8', 'rgb8', 'bgr8', 'jpeg' or 'png'."""
+def write_bag(path: Path, topics: dict[str, str],
+              images: list[np.ndarray] | None = None) -> Path:
+    """A bag with one topic per entry: topic -> 'mono8', 'rgb8', 'bgr8', 'jpeg' or 'png'.
+
+    ``images`` (default :func:`frames`) are gray or BGR; ``rgb8`` stores them reordered.
+    """
     with path.open("wb") as f:
         w = Writer(f)
         image = w.register_msgdef("sensor_msgs/msg/Image", IMAGE_DEF)
         compressed = w.register_msgdef("sensor_msgs/msg/CompressedImage", COMPRESSED_DEF)
-        for k, g in enumerate(frames()):
+        for k, g in enumerate(frames() if images is None else images):
             for topic, enc in topics.items():
                 header = {"stamp": _stamp(k), "frame_id": "camera"}
                 t = T0 * 10**9 + round(k / FPS * 1e9)
@@ -58,12 +62,12 @@ def write_bag(path: Path, topics: dict[str, str]) -> Path:
                     msg = {"header": header, "format": enc, "data": data.tobytes()}
                     w.write_message(topic, compressed, msg, log_time=t, publish_time=t)
                     continue
-                h, wd = g.shape
-                img = {"mono8": g, "rgb8": np.dstack([g, g, g]), "bgr8": np.dstack([g, g, g])}
-                pixels = img[enc]
+                bgr = g if g.ndim == 3 else np.dstack([g, g, g])
+                img = {"mono8": g, "rgb8": bgr[:, :, ::-1], "bgr8": bgr}
+                pixels = np.ascontiguousarray(img[enc])
+                h, wd = pixels.shape[:2]
                 msg = {"header": header, "height": h, "width": wd, "encoding": enc,
-                       "is_bigendian": 0, "step": pixels.strides[0],
-                       "data": np.ascontiguousarray(pixels).tobytes()}
+                       "is_bigendian": 0, "step": pixels.strides[0], "data": pixels.tobytes()}
                 w.write_message(topic, image, msg, log_time=t, publish_time=t)
         w.finish()
     return path
@@ -133,3 +137,25 @@ def test_batch_reads_the_bags_of_a_folder_and_not_afvnn_outputs(tmp_path: Path) 
     assert row["status"] == "ok" and row["frames"] == 50
     expected = afvnn_cli.collision_regions(afvnn_cli.detect(bag))
     assert [tuple(r) for r in row["models"]["afvnn"]["detected"]] == expected
+
+
+@pytest.mark.parametrize("enc", ["rgb8", "bgr8", "png", "mono8"])
+def test_a_bag_is_annotated_in_its_colour_and_channel_order(tmp_path: Path, enc: str) -> None:
+    blue = (255, 0, 0)  # BGR: an rgb8 image read in the wrong order would come out red
+    images = frames()[:20] if enc == "mono8" else colour_strip(frames()[:20], blue)
+    bag = write_bag(tmp_path / "run.mcap", {"/camera/image_raw": enc}, images)
+    runner = CliRunner()
+    plain, annotated = tmp_path / "plain.csv", tmp_path / "annotated.csv"
+    assert runner.invoke(cli, ["detect", str(bag), "--csv", str(plain), "-q"]).exit_code == 0
+    res = runner.invoke(cli, ["detect", str(bag), "--csv", str(annotated), "--video",
+                              str(tmp_path / "v.avi"), "-q"])
+    assert res.exit_code == 0, res.output
+    assert annotated.read_bytes() == plain.read_bytes()  # the model reads the same gray
+    out, fps = read_video(tmp_path / "v.avi")
+    assert len(out) == 20 and out[0].shape == (128, 128, 3) and fps == pytest.approx(FPS)
+    for f in out:
+        colour = strip_colour(f)
+        if enc == "mono8":
+            assert np.ptp(colour) <= 12
+        else:
+            assert np.abs(colour - blue).max() <= 40, colour

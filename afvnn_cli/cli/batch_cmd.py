@@ -214,7 +214,8 @@ def _document(entries: list[Entry], results: dict[str, list[VideoResult]],
 @click.option("--cache", "cache_dir", type=click.Path(file_okay=False),
               help="Frame-cache folder (created if missing): each video's decoded gray frames "
                    "at the retina size are kept there, so a re-run over the same videos does "
-                   "not decode them again; an edited video (size, mtime) is decoded afresh.")
+                   "not decode them again; an edited video (size, mtime) is decoded afresh. "
+                   "Bags, and --video (the input's colour), read the inputs themselves.")
 @click.option("--tolerance", type=click.IntRange(min=0), default=0, show_default=True,
               help="Frames an alarm may start or end outside a true region.")
 @click.option("--executor", type=click.Choice(EXECUTORS), default="local", show_default=True,

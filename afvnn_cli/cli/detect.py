@@ -154,11 +154,12 @@ def score_note(truth: list[Region]) -> TitleNote:
                    "(128x128), lamina (96x96), medulla (32x32) and direction (the 25 blocks' "
                    "arrows), with the fixed 8-bit mappings of afvnn_cli/layers.py.")
 @click.option("--video", "video_path", type=click.Path(dir_okay=False),
-              help="Write the input video annotated: a red border while alarmed, a strip "
+              help="Write the input video, in its own colour, size and fps, annotated: a "
+                   "red border while alarmed, a strip "
                    "chart of potential and threshold with spike ticks, the direction arrow "
                    "and winning block, frame and time, the true region with --labels; one "
                    "video for several models. By suffix: .webm (VP8, plays in browsers), "
-                   ".mp4 (H.264 where OpenCV has it, else mp4v: not for browsers), .avi.")
+                   ".mp4 (H.264 where OpenCV has it, else mp4v: not for browsers), .avi (MJPG).")
 @click.option("-o", "--out", "out_dir", type=click.Path(file_okay=False),
               help="Write <stem>.csv, <stem>.mcap and <stem>.png named after the video into "
                    "DIR (created if its parent exists); --csv/--mcap/--plot override one each.")

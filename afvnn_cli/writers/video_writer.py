@@ -1,8 +1,7 @@
 """``--video``: the input video with the detection drawn over it, written atomically.
 
-Each input frame (gray, at the video's own size; the model-size frame when the
-run only has those, e.g. from the frame cache) is written at the video's fps
-with, per model:
+Each input frame is written in its own colour (BGR as decoded; a gray input
+as gray), at the input's own size and fps, with, per model:
 
 - a red border while the alarm (Eq. 17) is on: the first model's is the outer
   band, a second model's the band inside it, in that model's colour;
@@ -93,7 +92,8 @@ class _Part:
     def abort(self) -> None:
         self.owner.abort()
 
-    #: The pipeline hands this sink the input-size image, not the model's.
+    #: The pipeline hands this sink the frame as decoded (``Frame.source``: BGR, the
+    #: input's size), not the model's; the source keeps it only when a sink asks.
     wants_source = True
 
 
@@ -167,7 +167,10 @@ class AnnotatedVideo:
         image = self._image
         if image is None:
             return
-        canvas = cv2.cvtColor(np.ascontiguousarray(image, dtype=np.uint8), cv2.COLOR_GRAY2BGR)
+        # A copy: the image may be the caller's own array (in-memory frames).
+        canvas = (np.array(image, dtype=np.uint8, order="C") if image.ndim == 3
+                  else cv2.cvtColor(np.ascontiguousarray(image, dtype=np.uint8),
+                                    cv2.COLOR_GRAY2BGR))
         h, w = canvas.shape[:2]
         if self._writer is None:
             self._open_writer((w, h))
