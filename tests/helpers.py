@@ -214,3 +214,54 @@ def strip_colour(image: np.ndarray) -> np.ndarray:
     h, w = image.shape[:2]
     patch = image[3 * h // 8: 5 * h // 8, 8: w // 4 - 4].reshape(-1, 3)
     return np.median(patch, axis=0)
+
+
+# ROS 2 bags, built with mcap-ros2-support's writer (no ROS install).
+_TIME = "int32 sec\nuint32 nanosec\n"
+_HEADER = "builtin_interfaces/Time stamp\nstring frame_id\n"
+_SEP = "=" * 80
+_IMAGE_DEF = (
+    "std_msgs/Header header\nuint32 height\nuint32 width\nstring encoding\nuint8 is_bigendian\n"
+    f"uint32 step\nuint8[] data\n{_SEP}\nMSG: std_msgs/Header\n{_HEADER}{_SEP}\n"
+    f"MSG: builtin_interfaces/Time\n{_TIME}")
+_COMPRESSED_DEF = (
+    f"std_msgs/Header header\nstring format\nuint8[] data\n{_SEP}\nMSG: std_msgs/Header\n"
+    f"{_HEADER}{_SEP}\nMSG: builtin_interfaces/Time\n{_TIME}")
+BAG_T0 = 1_700_000_000  # header stamps: seconds since the epoch
+BAG_FPS = 20.0
+
+
+def write_bag(path: Path, topics: dict[str, str], images: Sequence[np.ndarray] | None = None,
+              fps: float = BAG_FPS) -> Path:
+    """A bag with one topic per entry: topic -> 'mono8', 'rgb8', 'bgr8', 'jpeg' or 'png'.
+
+    ``images`` (default: 50 :func:`ground_approach_frames`) are gray or BGR; ``rgb8``
+    stores them reordered. Message ``k`` is stamped ``BAG_T0 + k / fps`` seconds.
+    """
+    from mcap_ros2.writer import Writer  # the [ros] extra: callers importorskip it
+
+    with path.open("wb") as f:
+        w = Writer(f)
+        image = w.register_msgdef("sensor_msgs/msg/Image", _IMAGE_DEF)
+        compressed = w.register_msgdef("sensor_msgs/msg/CompressedImage", _COMPRESSED_DEF)
+        for k, g in enumerate(ground_approach_frames(50) if images is None else images):
+            ns = round(k / fps * 1e9)
+            header = {"stamp": {"sec": BAG_T0 + ns // 10**9, "nanosec": ns % 10**9},
+                      "frame_id": "camera"}
+            t = BAG_T0 * 10**9 + ns
+            for topic, enc in topics.items():
+                if enc in ("jpeg", "png"):
+                    ok, data = cv2.imencode("." + ("jpg" if enc == "jpeg" else "png"), g)
+                    assert ok
+                    msg = {"header": header, "format": enc, "data": data.tobytes()}
+                    w.write_message(topic, compressed, msg, log_time=t, publish_time=t)
+                    continue
+                bgr = g if g.ndim == 3 else np.dstack([g, g, g])
+                img = {"mono8": g, "rgb8": bgr[:, :, ::-1], "bgr8": bgr}
+                pixels = np.ascontiguousarray(img[enc])
+                h, wd = pixels.shape[:2]
+                msg = {"header": header, "height": h, "width": wd, "encoding": enc,
+                       "is_bigendian": 0, "step": pixels.strides[0], "data": pixels.tobytes()}
+                w.write_message(topic, image, msg, log_time=t, publish_time=t)
+        w.finish()
+    return path

@@ -6,71 +6,31 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import cv2
 import numpy as np
 import pandas as pd
 import pytest
 from click.testing import CliRunner
-from helpers import colour_strip, ground_approach_frames, read_video, strip_colour, write_video
+from helpers import (
+    BAG_FPS,
+    BAG_T0,
+    colour_strip,
+    ground_approach_frames,
+    read_video,
+    strip_colour,
+    write_bag,
+    write_video,
+)
 
 import afvnn_cli
 from afvnn_cli.cli.main import cli
 
 pytest.importorskip("mcap_ros2")  # in the test extras: CI installs it
-from mcap_ros2.writer import Writer
 
-TIME = "int32 sec\nuint32 nanosec\n"
-HEADER = "builtin_interfaces/Time stamp\nstring frame_id\n"
-SEP = "=" * 80
-IMAGE_DEF = (
-    "std_msgs/Header header\nuint32 height\nuint32 width\nstring encoding\nuint8 is_bigendian\n"
-    f"uint32 step\nuint8[] data\n{SEP}\nMSG: std_msgs/Header\n{HEADER}{SEP}\n"
-    f"MSG: builtin_interfaces/Time\n{TIME}")
-COMPRESSED_DEF = (
-    f"std_msgs/Header header\nstring format\nuint8[] data\n{SEP}\nMSG: std_msgs/Header\n"
-    f"{HEADER}{SEP}\nMSG: builtin_interfaces/Time\n{TIME}")
-T0 = 1_700_000_000  # header stamps: seconds since the epoch
-FPS = 20.0
+FPS = BAG_FPS
 
 
 def frames() -> list[np.ndarray]:
     return ground_approach_frames(50)
-
-
-def _stamp(k: int) -> dict[str, int]:
-    ns = round(k / FPS * 1e9)
-    return {"sec": T0 + ns // 10**9, "nanosec": ns % 10**9}
-
-
-def write_bag(path: Path, topics: dict[str, str],
-              images: list[np.ndarray] | None = None) -> Path:
-    """A bag with one topic per entry: topic -> 'mono8', 'rgb8', 'bgr8', 'jpeg' or 'png'.
-
-    ``images`` (default :func:`frames`) are gray or BGR; ``rgb8`` stores them reordered.
-    """
-    with path.open("wb") as f:
-        w = Writer(f)
-        image = w.register_msgdef("sensor_msgs/msg/Image", IMAGE_DEF)
-        compressed = w.register_msgdef("sensor_msgs/msg/CompressedImage", COMPRESSED_DEF)
-        for k, g in enumerate(frames() if images is None else images):
-            for topic, enc in topics.items():
-                header = {"stamp": _stamp(k), "frame_id": "camera"}
-                t = T0 * 10**9 + round(k / FPS * 1e9)
-                if enc in ("jpeg", "png"):
-                    ok, data = cv2.imencode("." + ("jpg" if enc == "jpeg" else "png"), g)
-                    assert ok
-                    msg = {"header": header, "format": enc, "data": data.tobytes()}
-                    w.write_message(topic, compressed, msg, log_time=t, publish_time=t)
-                    continue
-                bgr = g if g.ndim == 3 else np.dstack([g, g, g])
-                img = {"mono8": g, "rgb8": bgr[:, :, ::-1], "bgr8": bgr}
-                pixels = np.ascontiguousarray(img[enc])
-                h, wd = pixels.shape[:2]
-                msg = {"header": header, "height": h, "width": wd, "encoding": enc,
-                       "is_bigendian": 0, "step": pixels.strides[0], "data": pixels.tobytes()}
-                w.write_message(topic, image, msg, log_time=t, publish_time=t)
-        w.finish()
-    return path
 
 
 @pytest.mark.parametrize("enc", ["mono8", "rgb8", "bgr8", "png"])
@@ -80,7 +40,7 @@ def test_a_bag_gives_what_its_frames_give(tmp_path: Path, enc: str) -> None:
     direct = afvnn_cli.detect(np.stack(frames()), fps=FPS)
     # Lossless encodings: the same signals; time_s is the header stamp.
     pd.testing.assert_frame_equal(df.drop(columns="time_s"), direct.drop(columns="time_s"))
-    assert df["time_s"].tolist() == pytest.approx([T0 + k / FPS for k in range(50)], abs=1e-6)
+    assert df["time_s"].tolist() == pytest.approx([BAG_T0 + k / FPS for k in range(50)], abs=1e-6)
     assert afvnn_cli.collision_regions(df)
 
 

@@ -7,8 +7,10 @@ import sqlite3
 from dataclasses import fields
 from pathlib import Path
 
+import numpy as np
 import pytest
 from click.testing import CliRunner, Result
+from helpers import write_bag
 
 from afvnn_cli.batch import VideoTask, evaluate_video
 from afvnn_cli.cli.main import cli
@@ -25,6 +27,7 @@ from afvnn_cli.tuning.evaluator import Evaluator
 from afvnn_cli.tuning.folds import DEFAULT_GROUP, group_keys, stratified_folds
 from afvnn_cli.tuning.space import NOT_SEARCHED, build_space
 from afvnn_cli.tuning.study import TuneConfig, Tuner
+from afvnn_cli.video import resize
 
 SCENES = ("looming", "looming-bright", "ground-approach", "static-noise", "translation-far",
           "pan")
@@ -195,6 +198,36 @@ def test_trial_regions_are_those_of_afvnn_batch(clips_dir: Path) -> None:
             batch = evaluate_video(VideoTask(clip.name, clip.path, {"afvnn": params}))[0]
             assert (batch.error, batch.regions, batch.frames) == (None, regions,
                                                                   len(clip.frames))
+
+
+def test_bags_are_clips_as_in_afvnn_batch(tmp_path: Path) -> None:
+    """A ROS 2 bag in a folder is tuned on: its frames, header-stamp fps and batch's regions."""
+    pytest.importorskip("mcap_ros2")
+    folder = tmp_path / "bags"
+    folder.mkdir()
+    frames, regions = render("looming", size=(64, 64), frames=30, fps=25.0, seed=1)
+    frames = list(frames)
+    write_bag(folder / "loom.mcap", {"/camera/image_raw": "mono8"}, frames, fps=25.0)
+    write_video(folder / "pan.avi", render("pan", size=(64, 64), frames=30, fps=25.0,
+                                           seed=1)[0], 25.0, (64, 64))
+    write_labels(folder / "labels.csv", {"loom.mcap": regions, "pan.avi": []})
+    warnings: list[str] = []
+    clips = load_clips(plan_clips(pair_sources([str(folder)], []), warnings.append),
+                       (128, 128), 1, warnings.append, str(tmp_path / "cache"))
+    assert not warnings and [c.name for c in clips] == ["loom.mcap", "pan.avi"]
+    bag = clips[0]
+    np.testing.assert_array_equal(bag.frames, [resize(f, (128, 128)) for f in frames])
+    assert bag.fps == pytest.approx(25.0)
+    params = Params(alarm_rule="spikes", tau=0.05, N_p=2)
+    with Evaluator(clips, "afvnn", 10, 1) as one:
+        [found] = one.regions(params, [0])
+    batch = evaluate_video(VideoTask(bag.name, bag.path, {"afvnn": params}))[0]
+    assert found and (batch.error, batch.regions) == (None, found)
+    res = tune(folder, tmp_path / "best.yaml", "--cache", str(tmp_path / "cache"))
+    assert res.exit_code == 0, res.output
+    doc = json.loads((tmp_path / "best.json").read_text())
+    assert [(c["name"], c["frames"]) for c in doc["clips"]] == [("loom.mcap", 30),
+                                                                 ("pan.avi", 30)]
 
 
 # --- the procedure ----------------------------------------------------------------------------

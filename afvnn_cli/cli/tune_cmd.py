@@ -155,7 +155,8 @@ def tune(ctx: click.Context, folders: tuple[str, ...], labels: tuple[str, ...], 
          keep_tuned: bool, cache_dir: str | None, quiet: bool) -> None:
     """Fit the parameters of --model to the labelled clips of FOLDER(s) with Optuna.
 
-    Several FOLDERs are tuned together (real clips beside the stimulus suite).
+    Several FOLDERs are tuned together (real clips beside the stimulus suite);
+    ROS 2 bags in them are clips too, as in 'afvnn batch'.
     Every clip is decoded once; a trial runs the model over the frames in memory
     and scores it as 'afvnn batch --tolerance' does. By default the setting is
     cross-validated by clip: each fold's study tunes on the other folds and is

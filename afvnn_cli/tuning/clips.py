@@ -1,4 +1,5 @@
-"""Labelled clips for tuning: found and matched as ``afvnn batch`` does, decoded once.
+"""Labelled clips for tuning, videos and ROS 2 bags: found and matched as ``afvnn batch``
+does, decoded once.
 
 Each clip is decoded once to the model's input frames (uint8 gray at the table's
 size) and kept in memory; every trial then runs the model on those arrays, not
@@ -18,6 +19,7 @@ from afvnn_cli.batch import VIDEO_EXTENSIONS, find_videos, match_labels
 from afvnn_cli.errors import AfvnnError, LabelsError, OutputError, VideoError
 from afvnn_cli.frame_cache import load_frames
 from afvnn_cli.labels import read_labels
+from afvnn_cli.rosbag import BagSource, is_bag
 from afvnn_cli.video import VideoSource
 
 Region = tuple[int, int]
@@ -122,21 +124,28 @@ def decode(path: Path, size: tuple[int, int],
            cache_dir: str | None = None) -> tuple[np.ndarray, float | None]:
     """Every frame of ``path`` as model input, ``(N, H, W)`` uint8 read-only, and the fps.
 
-    With ``cache_dir`` the frames come from the frame cache
-    (:func:`afvnn_cli.frame_cache.load_frames`), decoded and stored there on a miss.
+    A ROS 2 bag (``.mcap``) gives its only image topic's frames and the frame rate
+    of their header stamps, as ``afvnn batch`` reads it. With ``cache_dir`` a
+    video's frames come from the frame cache
+    (:func:`afvnn_cli.frame_cache.load_frames`), decoded and stored there on a
+    miss; bags bypass the cache, as in ``afvnn batch``.
 
     Raises
     ------
     AfvnnError
-        The video cannot be opened, holds no frame, or stops early (truncated).
+        The video cannot be opened, holds no frame, or stops early (truncated); the
+        bag has no image topic or several.
     """
-    if cache_dir is not None:
+    if is_bag(path):
+        source: BagSource | VideoSource = BagSource(path, size=size)
+    elif cache_dir is not None:
         clip = load_frames(path, size=size, cache_dir=cache_dir, decode_threads=1)
         return clip.frames, clip.fps
-    video = VideoSource(path, size, decode_threads=1)
-    frames = np.stack([f.gray for f in video])
+    else:
+        source = VideoSource(path, size, decode_threads=1)
+    frames = np.stack([f.gray for f in source])
     frames.flags.writeable = False
-    return frames, video.fps
+    return frames, source.fps
 
 
 def load_clips(planned: Sequence[Planned], size: tuple[int, int], jobs: int,
