@@ -145,11 +145,12 @@ class Params(ParamTable):
         0.3, "Span of the least-squares slope g = d ln(sum M+ + growth_floor) / dt, seconds "
         "(at least 2 frames)", lo=0, hi=10, lo_open=True)
     growth_floor: float = _p(
-        0.05, "Added to sum M+ before the log, so that a near-zero sum gives no growth",
+        0.001, "Added to sum M+ before the log, so that a near-zero sum (codec noise) gives "
+        "no growth",
         lo=0, hi=1000, lo_open=True)
     ttc_min_level: float = _p(
-        0.2, "alarm_rule 'time-to-contact': sum M must be at least this (an object big "
-        "enough to act on)", lo=0, hi=1000)
+        0.01, "alarm_rule 'time-to-contact': sum M must be at least this (more than "
+        "noise)", lo=0, hi=1000)
     ttc_expansion_gate: float = _p(
         0.0, "alarm_rule 'time-to-contact': the expansion index must exceed this; -1 "
         "switches the gate off", lo=-1, hi=1, hi_open=True)

@@ -23,9 +23,9 @@ afvnn synth "$out/suite-all" --suite all --seed 1 --quiet
 cat > "$out/space-forward-camera.yaml" <<'YAML'
 search: [ttc_threshold, ttc_min_level, growth_window, growth_floor, ttc_expansion_gate, ttc_persist]
 ttc_threshold: {low: 0.2, high: 3.0, log: true}
-ttc_min_level: {low: 0.01, high: 2.0, log: true}
+ttc_min_level: {low: 0.001, high: 2.0, log: true}
 growth_window: [0.1, 0.6]
-growth_floor: {low: 0.005, high: 0.5, log: true}
+growth_floor: {low: 0.0001, high: 0.5, log: true}
 ttc_expansion_gate: [-1.0, 0.6]
 ttc_persist: [0.0, 0.3]
 YAML

@@ -93,6 +93,30 @@ def test_time_to_contact_is_silent_on_a_static_scene() -> None:
     assert np.all(out["time_to_contact"] == NO_CONTACT)
 
 
+def _translating_texture(n: int, px_per_frame: int = 2) -> list[np.ndarray]:
+    rng = np.random.default_rng(3)
+    strip = np.repeat(rng.integers(60, 200, (128, 128 + n * px_per_frame // 4 + 1)), 4, axis=1)
+    return [strip[:, i * px_per_frame:i * px_per_frame + 128].astype(np.uint8) for i in range(n)]
+
+
+def test_the_network_priming_is_not_read_as_growth() -> None:
+    # Steady motion from the first frame: sum M jumps from the priming zeros to its
+    # steady level. Read as growth, that jump would be an approach at the stream's start.
+    frames = _translating_texture(30)
+    P = Params(alarm_rule="time-to-contact", ttc_min_level=0.0, ttc_expansion_gate=-1.0,
+               growth_floor=1e-3, ttc_persist=0.0)
+    model = AFVNNModel(P)
+    out = _run(model, frames, 30.0)
+    assert np.all(out["medulla_sum"][:2] == 0.0) and np.all(out["medulla_sum"][2:] > 0.0)
+    span = slope_span(P.growth_window, 30.0)
+    # No slope until `span` frames of real output (from the third step on) are in.
+    assert np.all(out["growth_rate"][:2 + span - 1] == 0.0)
+    assert not out["alarm"].any()  # alarms on frames 9 and 10 if the zeros count
+    assert model.network.steps == 30
+    model.reset()
+    assert model.network.steps == 0
+
+
 def test_new_options_change_nothing_while_off() -> None:
     frames = looming_frames(n=40, contact=36)
     base = _run(AFVNNModel(Params()), frames, 25.0)

@@ -25,7 +25,7 @@ repeat_threshold: 0.2         # a repeated frame (15 fps content in a 30 fps fil
 ttc_threshold: 0.8        # s: alarm while the estimated time to contact is at most this
 ttc_exponent: 3.5         # sum M ~ (time to contact)^-3.5 on constant-speed approaches
 growth_window: 0.3        # s: span of the least-squares slope of ln(sum M + floor)
-growth_floor: 0.05        # keeps a near-zero sum from reading as growth
-ttc_min_level: 0.2        # sum M at least this: an object big enough to act on
+growth_floor: 0.001       # keeps a near-zero sum (codec noise) from reading as growth
+ttc_min_level: 0.01       # sum M at least this: more than noise
 ttc_expansion_gate: 0.0   # the block directions must point outward on balance
 ttc_persist: 0.1          # s the cue must hold

@@ -107,12 +107,19 @@ class _Buffers:
         self.m2 = self.m[:, 1:].reshape(B, 2, R // 3, S // 3)
 
 
+#: Steps after a reset whose medulla output is zero by construction, not a measurement:
+#: at the first, every temporal difference is zero; at the second, the correlator's
+#: delayed arm (Eq. 5) still holds the first step's zero change.
+PRIMING_STEPS = 2
+
+
 class AFVNN:
     """Stateful AFVNN for ``B`` independent streams of ``height x width`` gray frames.
 
     The delayed value ``f(.)`` of every quantity is its value at the previous
     frame; at the first frame it equals the current value, so every temporal
-    difference starts at zero.
+    difference starts at zero. :attr:`steps` counts the steps since the reset; the
+    output measures motion once it exceeds :data:`PRIMING_STEPS`.
     """
 
     def __init__(self, params: Params | None = None, batch: int = 1):
@@ -129,6 +136,7 @@ class AFVNN:
     def reset(self) -> None:
         """Forget all history: the next frame is treated as the first."""
         self._first = True
+        self.steps = 0
         self._total_prev = np.zeros(self.batch)
         self._y_lob = np.zeros(self.batch)
 
@@ -162,6 +170,7 @@ class AFVNN:
             drive = self._total_prev
         self._y_lob = shunting_step(self._y_lob, drive, P.A_P, P.B_P, P.dt, P.shunting)  # Eq. (7)
         self._first = False
+        self.steps += 1
         return NetworkOutput(self._y_lob, drive, self._total_prev, b.m2)
 
     def _buffers(self, shape: tuple[int, ...]) -> _Buffers:
@@ -171,4 +180,5 @@ class AFVNN:
         if b is None or b.shape != shape:
             b = self._buf = _Buffers(*shape, self.params, self._dtype)
             self._first = True
+            self.steps = 0
         return b

@@ -14,7 +14,7 @@ from afvnn_cli.avcdm.looming import (
     window_frames,
 )
 from afvnn_cli.avcdm.spiking import AdaptiveThreshold
-from afvnn_cli.core.network import AFVNN, NetworkOutput
+from afvnn_cli.core.network import AFVNN, PRIMING_STEPS, NetworkOutput
 from afvnn_cli.models.base import PlotStyle, check_frames
 from afvnn_cli.models.clock import NetworkClock
 from afvnn_cli.params import Params
@@ -107,7 +107,10 @@ class AFVNNModel:
             expansion = expansion_index(self.direction.potentials, centres)
             i_e = expansion > P.expansion_threshold
         if self.rule is AlarmRule.TIME_TO_CONTACT:
-            g = self.growth.step(out.medulla_sum)
+            # The network's priming zeros are no measurement: a log slope across them
+            # would read the stream's start as an approach.
+            g = (self.growth.step(out.medulla_sum) if self.network.steps > PRIMING_STEPS
+                 else np.zeros(self.batch))
             ttc = time_to_contact(g, P.ttc_exponent)
             i_t = ((ttc <= P.ttc_threshold) & (out.medulla_sum >= P.ttc_min_level)
                    & (expansion > P.ttc_expansion_gate))
