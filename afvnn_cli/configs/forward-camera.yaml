@@ -12,9 +12,10 @@
 #     region up to contact) minus the share of non-collisions alarmed, on the 24 shared real
 #     clips and the 55-clip suite (afvnn synth SUITE --suite all --seed 1), 79 clips.
 #   No study (all clips, or any fold) beat this setting, trial 0, so it is shipped as is:
-#   cross-validated (held out, pooled) 0.722: real 10/12 collisions hit, 1/12 negatives alarmed.
+#   cross-validated (held out, pooled) 0.823: real 10/12 collisions hit, 0/12 negatives alarmed;
+#   suite 26/28 hit (24 at least 3 frames before contact), 3/27 negatives alarmed.
 #   These values were chosen while studying the same clips; the research estimate with only
-#   two values chosen per fold is 10/12 hit at 3/12 alarmed.
+#   three values chosen per fold is 10.0/12 hit at 1.2/12 alarmed.
 #   Paper default: real 5/12 hit, 2/12 alarmed. LGMD tuned the same way, held out: 0.164,
 #   real 6/12 hit, 6/12 alarmed.
 # Expect the cross-validated figure on footage of your own, not the training one.
