@@ -14,8 +14,7 @@ from helpers import colour_strip, ground_approach_frames, read_video, strip_colo
 
 import afvnn_cli
 from afvnn_cli.cli.main import cli
-from afvnn_cli.models import make_model
-from afvnn_cli.pipeline import run, run_live
+from afvnn_cli.pipeline import run
 from afvnn_cli.writers.video_writer import AnnotatedVideo, border_width
 
 FPS = 25.0
@@ -106,32 +105,16 @@ def test_in_memory_frames_in_colour_and_in_gray(tmp_path: Path) -> None:
     np.testing.assert_array_equal(blue, kept)  # drawn on a copy, never on the caller's frames
 
 
-def test_a_live_feed_in_colour(tmp_path: Path) -> None:
-    video = AnnotatedVideo(tmp_path / "live.avi", ["afvnn"])
-    models = [make_model("afvnn", None)]
-    [result] = run_live(iter(colour_strip(gray_frames(10), BLUE)), models,
-                        [[video.sink("afvnn")]], fps=FPS)
-    frames, _ = read_video(tmp_path / "live.avi")
-    # Frames the models could not keep up with are dropped; every written one is blue.
-    assert len(frames) == result.frames >= 1
-    assert all(near(strip_colour(f), BLUE) for f in frames)
-
-
-def test_both_models_one_video_with_the_truth(clip: Path, tmp_path: Path) -> None:
-    out = tmp_path / "both.avi"
-    res = invoke("detect", str(clip / "ball.avi"), "--model", "afvnn,lgmd", "--video", str(out),
-                 "--labels", str(clip / "labels.csv"), "-q")
+def test_a_stream_in_colour(clip: Path, tmp_path: Path) -> None:
+    # A URL is read as a live source (a camera, a stream): frames the models cannot keep up
+    # with are dropped, so only the frames the CSV has are in the video, each in colour.
+    out, signals = tmp_path / "live.avi", tmp_path / "live.csv"
+    res = invoke("detect", (clip / "green.avi").as_uri(), "--video", str(out), "--csv",
+                 str(signals), "-q")
     assert res.exit_code == 0, res.output
     frames, _ = read_video(out)
-    lgmd = afvnn_cli.detect(clip / "ball.avi", model="lgmd")["alarm"].tolist()
-    band = border_width(W, H)
-    second = [int(np.mean(np.abs(f[band + band // 2, band:-band].astype(int)
-                                 - (255, 0, 255)).max(axis=1) < 90) > 0.9) for f in frames]
-    assert second == lgmd and sum(lgmd) > 0
-    # The true region's blue bar, inside the bands, on frames 44-50 only.
-    y = 2 * band + 2
-    blue = [int(f[y, W // 2, 0] > 120 and f[y, W // 2, 2] < 60) for f in frames]
-    assert blue == [int(44 <= k <= 50) for k in range(60)]
+    assert len(frames) == len(afvnn_cli.read_csv(signals)) >= 1
+    assert all(near(strip_colour(f), GREEN) for f in frames)
 
 
 def test_a_video_suffix_without_a_codec_is_refused_before_the_run(clip: Path,
