@@ -1,6 +1,6 @@
 """Speed of afvnn, every figure of docs/performance.md from one run on one machine.
 
-    python benchmarks/bench.py [--json PATH] [--quick]
+    python benchmarks/bench.py [--json PATH] [--quick] [--only SECTION,...]
 
 Measures, each as the median over repeats (the competing variants interleaved,
 so that load from other processes hits them alike):
@@ -434,50 +434,69 @@ def peak_memory(short: Path, long: Path, tmp: Path) -> dict[str, float]:
 
 
 def markdown(res: dict[str, Any]) -> str:
-    m, c, r, p = res["machine"], res["core_fps"], res["reference"], res["pipeline"]
-    b, mem, bc = res["batch"], res["memory"], res["batched_core"]
-    rows = [
-        *(f"| core {k} (128x128, frames/s) | {v:,.0f} |" for k, v in c.items()),
-        *(f"| reference / core {label} ({r['frames']} looming frames) | reference "
-          f"{r['reference_fps']:.1f} f/s, core {r[label]['core_fps']:,.0f} f/s: "
-          f"**{r[label]['speedup']:,.0f}x**; max relative deviation "
-          f"{r[label]['max_relative_deviation']:.1e} |" for label in ("float64", "float32")),
-        f"| decode only ({p['frames']} frames 640x480) | {p['decode_only_s']:.3f} s "
-        f"({p['decode_fps']:.0f} f/s), {p['decode_only_cpu_s']:.3f} CPU s: "
-        f"{p['decode_only_cores']:.2f} cores busy |",
-        f"| pipeline.run + CSV | {p['pipeline_s']:.3f} s, {p['pipeline_cpu_s']:.3f} CPU s: "
-        f"**{p['ratio_pipeline']:.2f}x** decode-only |",
-        f"| same, decode-ahead off | {p['pipeline_no_prefetch_s']:.3f} s: "
-        f"{p['ratio_pipeline_no_prefetch']:.2f}x |",
-        f"| `afvnn detect` subprocess | {p['cli_s']:.2f} s: {p['ratio_cli']:.2f}x (of which "
-        f"interpreter + imports {p['cli_import_only_s']:.2f} s) |",
-        f"| batch, {b['videos']} videos x {b['frames_each']} frames, --jobs 1 / --jobs 2 | "
-        f"{b['jobs1_s']:.2f} s / {b['jobs2_s']:.2f} s: **{b['speedup']:.2f}x** "
-        f"(cores busy {b['jobs1_cores']:.2f} / {b['jobs2_cores']:.2f}) |",
-        f"| peak RSS, {mem['short_frames']} / {mem['long_frames']} frames | "
-        f"{mem['short_peak_rss_mib']:.0f} / {mem['long_peak_rss_mib']:.0f} MiB "
-        f"(+{mem['growth_mib']:.1f}) |",
-        *(f"| batched core {label}, B = {bc['batch']}, per stream / single, CPU time, "
-          f"OpenCV on one thread | {bc[label]['batched_fps_per_stream']:,.0f} / "
-          f"{bc[label]['single_fps']:,.0f} f/s: **{bc[label]['per_frame_cost_ratio']:.2f}x** "
-          f"(wall clock {bc[label]['wall_clock_ratio']:.2f}x) |"
-          for label in ("float32", "float64")),
-    ]
-    sv, two = res["small_video"], res["two_models"]
+    """The table of the figures in ``res``; sections left out by ``--only`` have no rows."""
+    m = res["machine"]
+    rows: list[str] = []
+    if "core_fps" in res:
+        rows += [f"| core {k} (128x128, frames/s) | {v:,.0f} |" for k, v in res["core_fps"].items()]
+    if "reference" in res:
+        r = res["reference"]
+        rows += [f"| reference / core {label} ({r['frames']} looming frames) | reference "
+                 f"{r['reference_fps']:.1f} f/s, core {r[label]['core_fps']:,.0f} f/s: "
+                 f"**{r[label]['speedup']:,.0f}x**; max relative deviation "
+                 f"{r[label]['max_relative_deviation']:.1e} |" for label in ("float64", "float32")]
+    if "pipeline" in res:
+        p = res["pipeline"]
+        rows += [
+            f"| decode only ({p['frames']} frames 640x480) | {p['decode_only_s']:.3f} s "
+            f"({p['decode_fps']:.0f} f/s), {p['decode_only_cpu_s']:.3f} CPU s: "
+            f"{p['decode_only_cores']:.2f} cores busy |",
+            f"| pipeline.run + CSV | {p['pipeline_s']:.3f} s, {p['pipeline_cpu_s']:.3f} CPU s: "
+            f"**{p['ratio_pipeline']:.2f}x** decode-only |",
+            f"| same, decode-ahead off | {p['pipeline_no_prefetch_s']:.3f} s: "
+            f"{p['ratio_pipeline_no_prefetch']:.2f}x |",
+            f"| `afvnn detect` subprocess | {p['cli_s']:.2f} s: {p['ratio_cli']:.2f}x (of which "
+            f"interpreter + imports {p['cli_import_only_s']:.2f} s) |",
+        ]
+    if "batch" in res:
+        b = res["batch"]
+        rows.append(
+            f"| batch, {b['videos']} videos x {b['frames_each']} frames, --jobs 1 / --jobs 2 | "
+            f"{b['jobs1_s']:.2f} s / {b['jobs2_s']:.2f} s: **{b['speedup']:.2f}x** "
+            f"(cores busy {b['jobs1_cores']:.2f} / {b['jobs2_cores']:.2f}) |")
+    if "memory" in res:
+        mem = res["memory"]
+        rows.append(
+            f"| peak RSS, {mem['short_frames']} / {mem['long_frames']} frames | "
+            f"{mem['short_peak_rss_mib']:.0f} / {mem['long_peak_rss_mib']:.0f} MiB "
+            f"(+{mem['growth_mib']:.1f}) |")
+    if "batched_core" in res:
+        bc = res["batched_core"]
+        rows += [
+            f"| batched core {label}, B = {bc['batch']}, per stream / single, CPU time, "
+            f"OpenCV on one thread | {bc[label]['batched_fps_per_stream']:,.0f} / "
+            f"{bc[label]['single_fps']:,.0f} f/s: **{bc[label]['per_frame_cost_ratio']:.2f}x** "
+            f"(wall clock {bc[label]['wall_clock_ratio']:.2f}x) |"
+            for label in ("float32", "float64")]
+    if "small_video" in res:
+        sv = res["small_video"]
+        rows.append(
+            f"| `afvnn detect` in-process on {sv['frames']} frames 128x128: core alone / detect / "
+            f"--csv / --mcap / decode only | {sv['core fps']:,.0f} / {sv['detect fps']:,.0f} / "
+            f"{sv['detect --csv fps']:,.0f} / {sv['detect --mcap fps']:,.0f} / "
+            f"{sv['decode only fps']:,.0f} f/s: detect **{sv['detect / core']:.2f}x** core "
+            f"(--csv {sv['detect --csv / core']:.2f}x, --mcap {sv['detect --mcap / core']:.2f}x) |")
+    if "two_models" in res:
+        two = res["two_models"]
+        rows.append(
+            f"| `afvnn,lgmd` / `afvnn`: cores, run on 128x128, run on 640x480 | "
+            f"{two['core']:.2f}x, **{two['run_128']:.2f}x**, **{two['run_640']:.2f}x** |")
     rows += [
-        f"| `afvnn detect` in-process on {sv['frames']} frames 128x128: core alone / detect / "
-        f"--csv / --mcap / decode only | {sv['core fps']:,.0f} / {sv['detect fps']:,.0f} / "
-        f"{sv['detect --csv fps']:,.0f} / {sv['detect --mcap fps']:,.0f} / "
-        f"{sv['decode only fps']:,.0f} f/s: detect **{sv['detect / core']:.2f}x** core "
-        f"(--csv {sv['detect --csv / core']:.2f}x, --mcap {sv['detect --mcap / core']:.2f}x) |",
-        f"| `afvnn,lgmd` / `afvnn`: cores, run on 128x128, run on 640x480 | "
-        f"{two['core']:.2f}x, **{two['run_128']:.2f}x**, **{two['run_640']:.2f}x** |",
-        *(f"| live camera, {lv['frames']} frames 640x480 at 30 fps, `--model {name}` | "
-          f"delivery -> decision p50 {lv['p50_ms']:.1f} ms, **p99 {lv['p99_ms']:.1f} ms**, max "
-          f"{lv['max_ms']:.1f} ms; {lv['dropped']} dropped, {lv['queued']} queued |"
-          for name, lv in res["live"].items()),
-    ]
-    if res["cache"] is not None:
+        f"| live camera, {lv['frames']} frames 640x480 at 30 fps, `--model {name}` | "
+        f"delivery -> decision p50 {lv['p50_ms']:.1f} ms, **p99 {lv['p99_ms']:.1f} ms**, max "
+        f"{lv['max_ms']:.1f} ms; {lv['dropped']} dropped, {lv['queued']} queued |"
+        for name, lv in res.get("live", {}).items()]
+    if res.get("cache") is not None:
         ch = res["cache"]
         rows.append(f"| frame cache, {ch['clips']} real clips ({ch['frames']} frames): decode and "
                     "fill / one AFVNN evaluation from the cache | "
@@ -492,48 +511,70 @@ def markdown(res: dict[str, Any]) -> str:
     ])
 
 
+#: What ``--only`` can pick, in the order a full run measures them.
+SECTIONS = ("core", "batched", "reference", "pipeline", "memory", "batch", "small", "two",
+            "live", "cache")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--json", type=Path, help="also write the figures here")
     ap.add_argument("--quick", action="store_true", help="fewer frames and repeats")
+    ap.add_argument("--only", default=",".join(SECTIONS),
+                    help="comma-separated sections to measure, of: " + ", ".join(SECTIONS)
+                    + " (default: all); e.g. --only pipeline,small,two")
     ap.add_argument("--real", type=Path,
                     default=Path(__file__).resolve().parents[2] / "shared" / "data" / "real-clips",
                     help="real clips for the frame-cache figure (skipped when absent)")
     args = ap.parse_args(argv)
+    only = set(args.only.split(","))
+    if only - set(SECTIONS):
+        ap.error(f"--only: unknown sections {', '.join(sorted(only - set(SECTIONS)))}")
     q = args.quick
     repeats = 3 if q else 7
     video_frames = 100 if q else 300
     res: dict[str, Any] = {"machine": machine(), "quick": q}
-    print("core ...", file=sys.stderr)
-    res["core_fps"] = core_fps(200 if q else 600, repeats)
-    res["batched_core"] = batched_core(50 if q else 150, repeats)
-    print("reference ...", file=sys.stderr)
-    res["reference"] = reference_ratio(5 if q else 12, repeats)
+    if "core" in only:
+        print("core ...", file=sys.stderr)
+        res["core_fps"] = core_fps(200 if q else 600, repeats)
+    if "batched" in only:
+        res["batched_core"] = batched_core(50 if q else 150, repeats)
+    if "reference" in only:
+        print("reference ...", file=sys.stderr)
+        res["reference"] = reference_ratio(5 if q else 12, repeats)
     with tempfile.TemporaryDirectory(prefix="afvnn-bench-") as name:
         tmp = Path(name)
         images, _ = render("ground-approach", size=VIDEO_SIZE, frames=video_frames, seed=0)
         images = list(images)
         short = write_video(tmp / "short.mp4", images, VIDEO_SIZE)
-        long = write_video(tmp / "long.mp4", images, VIDEO_SIZE, times=10)
+        long = write_video(tmp / "long.mp4", images, VIDEO_SIZE, times=10) \
+            if "memory" in only else short
         del images
-        print("pipeline ...", file=sys.stderr)
-        res["pipeline"] = pipeline_ratio(short, tmp, 3 if q else 5)
-        print("memory ...", file=sys.stderr)
-        res["memory"] = peak_memory(short, long, tmp)
-        print("batch ...", file=sys.stderr)
-        res["batch"] = batch_scaling(tmp, 40 if q else 300, 1 if q else 3)
+        if "pipeline" in only:
+            print("pipeline ...", file=sys.stderr)
+            res["pipeline"] = pipeline_ratio(short, tmp, 3 if q else 5)
+        if "memory" in only:
+            print("memory ...", file=sys.stderr)
+            res["memory"] = peak_memory(short, long, tmp)
+        if "batch" in only:
+            print("batch ...", file=sys.stderr)
+            res["batch"] = batch_scaling(tmp, 40 if q else 300, 1 if q else 3)
         small_frames, _ = render("ground-approach", size=(SIDE, SIDE), frames=300, seed=0)
         small = write_video(tmp / "small.mp4", list(small_frames), (SIDE, SIDE),
                             times=1 if q else 10)
-        print("small video ...", file=sys.stderr)
-        res["small_video"] = small_video(small, tmp, 3 if q else 5)
-        print("two models ...", file=sys.stderr)
-        res["two_models"] = two_models(looming(200 if q else 600), small, short, repeats)
-    print("live ...", file=sys.stderr)
-    res["live"] = {",".join(names): live_latency(300 if q else 3000, names)
-                   for names in (("afvnn",), ("afvnn", "lgmd"))}
-    print("frame cache ...", file=sys.stderr)
-    res["cache"] = cache_evaluation(args.real, 3)
+        if "small" in only:
+            print("small video ...", file=sys.stderr)
+            res["small_video"] = small_video(small, tmp, 3 if q else 5)
+        if "two" in only:
+            print("two models ...", file=sys.stderr)
+            res["two_models"] = two_models(looming(200 if q else 600), small, short, repeats)
+    if "live" in only:
+        print("live ...", file=sys.stderr)
+        res["live"] = {",".join(names): live_latency(300 if q else 3000, names)
+                       for names in (("afvnn",), ("afvnn", "lgmd"))}
+    if "cache" in only:
+        print("frame cache ...", file=sys.stderr)
+        res["cache"] = cache_evaluation(args.real, 3)
     res["machine"]["load_average_at_end"] = list(os.getloadavg())
     print(markdown(res))
     if args.json:

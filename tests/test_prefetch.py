@@ -204,3 +204,29 @@ def test_run_seconds_time_the_frames_not_finishing_the_outputs(make_video):
     result = run(_clip(make_video, n=10), sinks=[SlowToFinish()])
     assert time.perf_counter() - start >= 0.5 and result.frames == 10
     assert 0 < result.seconds < 0.5
+
+
+@pytest.mark.parametrize(("shape", "ahead", "asked", "opened"), [
+    ((64, 96), True, None, [None, 1]),        # small frames, decoded ahead: one FFmpeg thread
+    ((256, 320), True, None, [None]),         # 5x the model's pixels: FFmpeg's choice
+    ((64, 96), False, None, [None]),          # on the caller's thread: as asked
+    ((64, 96), True, 2, [2]),                 # the caller's count wins
+])
+def test_small_frames_decoded_ahead_use_one_decoder_thread(make_video, monkeypatch, shape,
+                                                           ahead, asked, opened):
+    import afvnn_cli.pipeline as pipeline
+
+    rng = np.random.default_rng(3)
+    clip = make_video([rng.integers(0, 256, shape, dtype=np.uint8) for _ in range(12)])
+    seen: list[int | None] = []
+
+    class Recording(pipeline.VideoSource):
+        def __init__(self, source, size=(128, 128), decode_threads=None, colour=False):
+            seen.append(decode_threads)
+            super().__init__(source, size, decode_threads, colour)
+
+    baseline, = run_models(clip, [AFVNNModel()], decode_ahead=False, decode_threads=2)
+    monkeypatch.setattr(pipeline, "VideoSource", Recording)
+    result, = run_models(clip, [AFVNNModel()], decode_ahead=ahead, decode_threads=asked)
+    assert seen == opened
+    assert result.rows == baseline.rows and result.frames == 12
