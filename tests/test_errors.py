@@ -269,8 +269,8 @@ def test_container_without_fps_gives_time_as_frame_index(clip: Path, tmp_path: P
     class NoFps:
         """A capture whose container claims ``fps`` (cv2.VideoCapture cannot be subclassed)."""
 
-        def __init__(self, source: Any) -> None:
-            self._cap = real(source)
+        def __init__(self, source: Any, *args: Any) -> None:
+            self._cap = real(source, *args)
 
         def get(self, prop: int) -> float:
             return fps if prop == cv2.CAP_PROP_FPS else self._cap.get(prop)
