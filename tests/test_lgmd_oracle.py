@@ -93,3 +93,17 @@ def test_grouping_with_a_vanishing_omega_equals_the_oracle(level: float) -> None
     np.testing.assert_allclose(omega, want_omega, rtol=1e-9)
     np.testing.assert_allclose(g, want_g, rtol=1e-9, atol=0)
     assert np.all(np.isfinite(g)) and (level == 0 or g.max() > 0)
+
+
+@pytest.mark.parametrize("precision", ["float32", "float64"])
+@pytest.mark.parametrize("changes", [{}, {"persistence": 0.5}])
+def test_uint8_frames_give_what_their_float_levels_give(precision: str, changes: dict) -> None:
+    # 8-bit frames take the gray-level difference; the same levels as floats go through
+    # a float luminance. Every value must agree to the last bit.
+    frames = _frames("approach", b=2)
+    params = LgmdParams(precision=precision, **changes)
+    got = _run(LgmdModel(params, batch=2), frames)
+    want = _run(LgmdModel(params, batch=2), frames.astype(np.float32))
+    for k in COLUMNS:
+        assert np.array_equal(got[k], want[k]), k
+    assert want["kept_cells"].max() > 0

@@ -75,9 +75,10 @@ def photoreceptor_layer(
     persistence
         Weight of the previous P layer, in ``[0, 1)``; 0 is a plain frame difference.
     out
-        Optional array to write into (not ``prev_p``).
+        Optional array to write into (not ``prev_p``); the difference is taken in its
+        dtype, so ``lum`` and ``prev_lum`` may be uint8 gray levels with a float ``out``.
     """
-    p = np.subtract(lum, prev_lum, out=out)
+    p = np.subtract(lum, prev_lum, out=out, dtype=None if out is None else out.dtype)
     if persistence:
         p += persistence * prev_p
     return p
@@ -215,21 +216,33 @@ class LgmdModel:
         check_frames(frames, None, self.batch, self.name)
         P = self.params
         b = self._buf
-        first = b is None or b["lum"].shape != frames.shape
+        # 8-bit frames at the 8-bit scale: L_f - L_(f-1) straight from the gray levels
+        # (exact in float32: whole numbers), the last frame kept as uint8. One float pass
+        # and two float images fewer than a float luminance (the same P to the last bit).
+        levels = P.luminance_scale == "8bit" and frames.dtype == np.uint8
+        names = ("p", "prev_p", "s", "g") if levels else ("lum", "prev_lum", "p", "prev_p",
+                                                           "s", "g")
+        first = b is None or b["p"].shape != frames.shape or ("last" in b) != levels
         if b is None or first:
-            # Six images: S overwrites W_I * I and G overwrites Ce (each is dead by then),
-            # so that the model stays in cache beside another one (--model afvnn,lgmd).
-            b = self._buf = {k: np.zeros(frames.shape, self._dtype)
-                             for k in ("lum", "prev_lum", "p", "prev_p", "s", "g")}
-        lum = b["lum"]
-        np.copyto(lum, frames, casting="unsafe")
-        if P.luminance_scale == "unit":
-            np.divide(lum, 255.0, out=lum)
-        if first:
-            # No previous frame: delayed = current, so every temporal difference starts at 0.
-            b["prev_lum"][...] = lum
+            # Four to six images: S overwrites W_I * I and G overwrites Ce (each is dead by
+            # then), so that the model stays in cache beside another one (--model afvnn,lgmd).
+            b = self._buf = {k: np.zeros(frames.shape, self._dtype) for k in names}
+            if levels:
+                b["last"] = frames.copy()
         prev_p = b["prev_p"]
-        p = photoreceptor_layer(lum, b["prev_lum"], prev_p, P.persistence, out=b["p"])
+        if levels:
+            p = photoreceptor_layer(frames, b["last"], prev_p, P.persistence, out=b["p"])
+            np.copyto(b["last"], frames)
+        else:
+            lum = b["lum"]
+            np.copyto(lum, frames, casting="unsafe")
+            if P.luminance_scale == "unit":
+                np.divide(lum, 255.0, out=lum)
+            if first:
+                # No previous frame: delayed = current, so every difference starts at 0.
+                b["prev_lum"][...] = lum
+            p = photoreceptor_layer(lum, b["prev_lum"], prev_p, P.persistence, out=b["p"])
+            b["lum"], b["prev_lum"] = b["prev_lum"], lum
         e = excitation_layer(p)
         wi = inhibition_layer(prev_p, self._weighted_kernel, out=b["s"])
         s = summation_layer(e, wi, out=b["s"])
@@ -241,7 +254,6 @@ class LgmdModel:
         raw_spike = kappa >= P.T_s
         spike = raw_spike & ~ffi
         alarm = self.window.step(spike)
-        b["lum"], b["prev_lum"] = b["prev_lum"], lum
         b["p"], b["prev_p"] = prev_p, p
         return {
             "membrane_potential": kappa,
