@@ -52,11 +52,12 @@ Source = Any
 _HAND_OVER_BYTES = 2 << 20
 #: Frames of a live source that may wait for the models; more push out the oldest.
 LIVE_DEPTH = 2
-#: Decoding ahead, an input of at most this many times the models' pixels decodes on
-#: one FFmpeg thread: the reader alone then keeps ahead of the models (a 128x128 frame
-#: decodes in ~45 us, AFVNN steps in ~200), and FFmpeg's own frame threads only cost
-#: CPU the models need (~125 us of CPU a 128x128 frame on two: docs/performance.md).
-_ONE_DECODER_THREAD_AREA = 4
+#: An input of at most this many times the models' pixels decodes inline, on one FFmpeg
+#: thread, even when decode-ahead is asked: such a frame decodes in less time than a
+#: reader thread costs (a 128x128 frame in ~45 us against AFVNN's ~200 us step, while
+#: the GIL passing between the threads kept the models' thread ~18 % in the kernel and
+#: FFmpeg's frame threads took ~125 us of CPU a frame: docs/performance.md, round 5).
+_DECODE_INLINE_AREA = 4
 T = TypeVar("T")
 
 
@@ -307,10 +308,12 @@ def run_models(
     Every model sees the same gray frames, so the models must agree on the frame
     size (``width``, ``height`` of their tables). ``decode_threads`` caps the
     video decoder's threads (:class:`~afvnn_cli.video.VideoSource`; ``None``:
-    FFmpeg's choice, or one thread when decoding ahead a video of small frames);
-    ``decode_ahead`` decodes on a reader thread while the models run (off: all on
-    the caller's thread, for a worker that has one core). A camera or a stream
-    runs as :func:`run_live`.
+    FFmpeg's choice); ``decode_ahead`` decodes on a reader thread while the models
+    run (off: all on the caller's thread, for a worker that has one core). Frames
+    of at most 4x the models' pixels decode on the caller's thread whatever
+    ``decode_ahead`` says (on one FFmpeg thread unless ``decode_threads`` is given):
+    decoding one costs less than handing it over. A camera or a stream runs as
+    :func:`run_live`.
 
     Raises
     ------
@@ -323,12 +326,13 @@ def run_models(
     colour = wants_source(sinks_per_model)
     size = frame_size(models)
     video = VideoSource(source, size, decode_threads, colour)
-    if (decode_ahead and decode_threads is None and not video.is_live
-            and video.input_width * video.input_height
-            <= _ONE_DECODER_THREAD_AREA * size[0] * size[1]):
-        # FFmpeg's threads are fixed when it opens the file: open it again (~1 ms).
-        video.close()
-        video = VideoSource(source, size, 1, colour)
+    if (decode_ahead and not video.is_live and video.input_width * video.input_height
+            <= _DECODE_INLINE_AREA * size[0] * size[1]):
+        decode_ahead = False
+        if decode_threads is None:
+            # FFmpeg's threads are fixed when it opens the file: open it again (~1 ms).
+            video.close()
+            video = VideoSource(source, size, 1, colour)
     if video.is_live:
         return run_live(video.images(), models, sinks_per_model, progress, fps=video.fps,
                         name=video.name)

@@ -131,8 +131,9 @@ class _InterruptAt(AFVNNModel):
 
 
 def _clip(make_video, n: int = 30):
+    # Over 4x the model's 128x128 pixels: smaller frames decode inline, with no reader.
     rng = np.random.default_rng(0)
-    return make_video([rng.integers(0, 256, (64, 96), dtype=np.uint8) for _ in range(n)])
+    return make_video([rng.integers(0, 256, (256, 320), dtype=np.uint8) for _ in range(n)])
 
 
 def test_pipeline_interrupt_keeps_frames_and_joins_reader(make_video):
@@ -206,27 +207,42 @@ def test_run_seconds_time_the_frames_not_finishing_the_outputs(make_video):
     assert 0 < result.seconds < 0.5
 
 
-@pytest.mark.parametrize(("shape", "ahead", "asked", "opened"), [
-    ((64, 96), True, None, [None, 1]),        # small frames, decoded ahead: one FFmpeg thread
-    ((256, 320), True, None, [None]),         # 5x the model's pixels: FFmpeg's choice
-    ((64, 96), False, None, [None]),          # on the caller's thread: as asked
-    ((64, 96), True, 2, [2]),                 # the caller's count wins
+@pytest.mark.parametrize(("shape", "ahead", "asked", "opened", "reader"), [
+    ((64, 96), True, None, [None, 1], False),   # small frames: inline, one FFmpeg thread
+    ((256, 320), True, None, [None], True),     # 5x the model's pixels: a reader thread
+    ((64, 96), False, None, [None], False),     # on the caller's thread, as asked
+    ((64, 96), True, 2, [2], False),            # inline, the caller's thread count kept
 ])
-def test_small_frames_decoded_ahead_use_one_decoder_thread(make_video, monkeypatch, shape,
-                                                           ahead, asked, opened):
+def test_small_frames_decode_inline_on_one_decoder_thread(make_video, monkeypatch, shape,
+                                                          ahead, asked, opened, reader):
     import afvnn_cli.pipeline as pipeline
 
     rng = np.random.default_rng(3)
     clip = make_video([rng.integers(0, 256, shape, dtype=np.uint8) for _ in range(12)])
     seen: list[int | None] = []
+    reader_alive: list[bool] = []
 
     class Recording(pipeline.VideoSource):
         def __init__(self, source, size=(128, 128), decode_threads=None, colour=False):
             seen.append(decode_threads)
             super().__init__(source, size, decode_threads, colour)
 
+    class Spy(AFVNNModel):
+        def step(self, frames: np.ndarray) -> dict[str, np.ndarray]:
+            reader_alive.append(bool(_prefetch_threads()))
+            return super().step(frames)
+
+    prefetched: list[int] = []
+
+    def counting_prefetch(*args, **kwargs):
+        prefetched.append(1)
+        return prefetch(*args, **kwargs)
+
     baseline, = run_models(clip, [AFVNNModel()], decode_ahead=False, decode_threads=2)
     monkeypatch.setattr(pipeline, "VideoSource", Recording)
-    result, = run_models(clip, [AFVNNModel()], decode_ahead=ahead, decode_threads=asked)
-    assert seen == opened
-    assert result.rows == baseline.rows and result.frames == 12
+    monkeypatch.setattr(pipeline, "prefetch", counting_prefetch)
+    result, = run_models(clip, [Spy()], decode_ahead=ahead, decode_threads=asked)
+    assert seen == opened and len(prefetched) == reader
+    if not reader:  # inline: no reader thread at any frame
+        assert reader_alive == [False] * 12
+    assert result.rows == baseline.rows and not _prefetch_threads()
