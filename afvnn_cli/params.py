@@ -154,6 +154,11 @@ class Params(ParamTable):
     ttc_expansion_gate: float = _p(
         0.0, "alarm_rule 'time-to-contact': the expansion index must exceed this; -1 "
         "switches the gate off", lo=-1, hi=1, hi_open=True)
+    ttc_border_gate: float = _p(
+        0.0, "alarm_rule 'time-to-contact': the centre of the block directions' activity "
+        "must be at least this far from the medulla's edges, a fraction of its side (an "
+        "object entering the view is at its edge; so is an approach off to the side); 0 "
+        "switches the gate off", lo=0, hi=0.5, hi_open=True)
     ttc_persist: float = _p(
         0.1, "alarm_rule 'time-to-contact': the cue must hold this long, seconds (at "
         "least 1 frame)", lo=0, hi=10)

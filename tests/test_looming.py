@@ -20,6 +20,7 @@ from afvnn_cli.models.afvnn import AFVNNModel
 from afvnn_cli.models.clock import NetworkClock
 from afvnn_cli.params import Params, load_params
 from afvnn_cli.pipeline import detect
+from afvnn_cli.synth.registry import render
 
 
 def _run(model: AFVNNModel, frames: list[np.ndarray], fps: float | None) -> dict[str, np.ndarray]:
@@ -117,12 +118,28 @@ def test_the_network_priming_is_not_read_as_growth() -> None:
     assert model.network.steps == 0
 
 
+def test_the_border_gate_refuses_an_object_entering_the_view() -> None:
+    cue = dict(alarm_rule="time-to-contact", medulla_response="rectified")
+    # A large disc entering a still, textured view from the left at 2.6 px per frame.
+    stream, _ = render("translation-near", size=(128, 128), frames=80, fps=25.0, seed=3,
+                       radius=0.18, speed=0.02)
+    entering = list(stream)
+    assert _run(AFVNNModel(Params(**cue)), entering, 25.0)["alarm"].any()
+    gated = AFVNNModel(Params(**cue, ttc_border_gate=0.23))
+    assert not _run(gated, entering, 25.0)["alarm"].any()
+    # A centred approach still alarms before contact through the gate.
+    loom = _run(AFVNNModel(Params(**cue, ttc_border_gate=0.23)), looming_frames(n=40, contact=36),
+                25.0)
+    first = np.flatnonzero(loom["alarm"])
+    assert len(first) and first[0] <= 36 - 3
+
+
 def test_new_options_change_nothing_while_off() -> None:
     frames = looming_frames(n=40, contact=36)
     base = _run(AFVNNModel(Params()), frames, 25.0)
     # Every cue parameter moved, but alarm_rule is the paper's: same records, same columns.
     moved = Params(ttc_threshold=5.0, ttc_exponent=1.0, growth_window=1.0, growth_floor=1.0,
-                   ttc_min_level=0.0, ttc_expansion_gate=-1.0, ttc_persist=0.0,
+                   ttc_min_level=0.0, ttc_expansion_gate=-1.0, ttc_persist=0.0, ttc_border_gate=0.3,
                    reference_fps=60.0, network_rate="reference")
     other = _run(AFVNNModel(moved), frames, 25.0)
     assert AFVNNModel(moved).debug_columns == AFVNNModel(Params()).debug_columns

@@ -47,16 +47,57 @@ def block_centres(R: int, S: int) -> np.ndarray:
     return np.array(plain + offset)
 
 
+def activity_centre(X: np.ndarray, centres: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Centre of activity ``c = sum w_b p_b / sum w_b``, ``w_b = |(X_lobh, X_lobv)|`` (ours).
+
+    Parameters
+    ----------
+    X
+        Block potentials ``(X_lobh, X_lobv)``, shape ``(B, 2, blocks)``.
+    centres
+        :func:`block_centres`, shape ``(blocks, 2)``.
+
+    Returns
+    -------
+    c, total
+        ``c`` ``(row, col)`` in medulla cells, shape ``(B, 2)`` (the grid's origin where
+        no block is active), and ``sum w_b``, shape ``(B,)``.
+    """
+    w = np.hypot(X[:, 0], X[:, 1])  # (B, blocks)
+    total = w.sum(axis=-1)
+    safe = np.where(total > 0, total, 1.0)
+    return (w @ centres) / safe[:, None], total
+
+
+def border_margin(X: np.ndarray, centres: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """Distance of the centre of activity from the nearest edge, a fraction of the side (ours).
+
+    0 at an edge, 0.5 at the middle of the medulla's ``shape`` ``(R, S)`` grid, and 0
+    where no block is active. An object entering the view has its activity at the
+    edge it enters by; an approaching object's grows from where its image is.
+
+    Examples
+    --------
+    >>> X = np.zeros((1, 2, 25)); X[0, 0, 0] = 1.0  # only the top-left block, centre (4, 4)
+    >>> border_margin(X, block_centres(32, 32), (32, 32)).tolist()
+    [0.125]
+    """
+    c, total = activity_centre(X, centres)
+    size = np.asarray(shape, dtype=np.float64)
+    margin = np.minimum(c / size, 1.0 - c / size).min(axis=-1)
+    return np.where(total > 0, margin, 0.0)
+
+
 def expansion_index(X: np.ndarray, centres: np.ndarray) -> np.ndarray:
     """How much the block directions point away from the centre of activity (ours).
 
     Not in the paper: an approaching object's image expands, so its blocks'
     ``(X_lobh, X_lobv)`` point outward from the object, whereas a translating
-    object's all point one way. With weights ``w_b = |(X_lobh, X_lobv)|``, the
-    centre of activity ``c = sum w_b p_b / sum w_b`` over block centres ``p_b``,
-    and ``r_b`` the unit vector from ``c`` to ``p_b`` (v upward), the index is
-    ``sum_b (X_b . r_b) / sum_b w_b``, in ``[-1, 1]``: positive for expansion,
-    negative for contraction, near 0 for translation.
+    object's all point one way. With the centre of activity ``c``
+    (:func:`activity_centre`) and ``r_b`` the unit vector from ``c`` to the block
+    centre ``p_b`` (v upward), the index is ``sum_b (X_b . r_b) / sum_b w_b``, in
+    ``[-1, 1]``: positive for expansion, negative for contraction, near 0 for
+    translation.
 
     Parameters
     ----------
@@ -70,10 +111,8 @@ def expansion_index(X: np.ndarray, centres: np.ndarray) -> np.ndarray:
     numpy.ndarray
         Shape ``(B,)``; 0 where no block is active.
     """
-    w = np.hypot(X[:, 0], X[:, 1])  # (B, blocks)
-    total = w.sum(axis=-1)
+    c, total = activity_centre(X, centres)
     safe = np.where(total > 0, total, 1.0)
-    c = (w @ centres) / safe[:, None]  # (B, 2): row, col
     dx = centres[None, :, 1] - c[:, None, 1]
     dy = c[:, None, 0] - centres[None, :, 0]  # rows grow downward, v upward
     dist = np.hypot(dx, dy)

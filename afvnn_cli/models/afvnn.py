@@ -5,7 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from afvnn_cli.avcdm.alarm import AlarmRule, SpikeWindow, collision_alarm, direction_indicator
-from afvnn_cli.avcdm.direction import DirectionBlocks, block_centres, expansion_index
+from afvnn_cli.avcdm.direction import (
+    DirectionBlocks,
+    block_centres,
+    border_margin,
+    expansion_index,
+)
 from afvnn_cli.avcdm.looming import (
     GrowthRate,
     Persistence,
@@ -114,6 +119,9 @@ class AFVNNModel:
             ttc = time_to_contact(g, P.ttc_exponent)
             i_t = ((ttc <= P.ttc_threshold) & (out.medulla_sum >= P.ttc_min_level)
                    & (expansion > P.ttc_expansion_gate))
+            if P.ttc_border_gate > 0:
+                i_t &= border_margin(self.direction.potentials, centres,
+                                     out.m2.shape[-2:]) >= P.ttc_border_gate
             alarm = self.persistence.step(i_t)
         else:
             alarm = collision_alarm(i_d, i_p, self.rule, i_e)
