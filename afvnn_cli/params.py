@@ -167,7 +167,7 @@ class Params(ParamTable):
         "reference_fps and rescaled to the video's frame rate", choices=("frames", "seconds"))
     reference_fps: float = _p(
         30.0, "Frame rate at which l, S_p, N_p count with windows 'seconds', and the rate "
-        "assumed for a source that reports none", lo=0, hi=10000, lo_open=True)
+        "assumed for a source that reports none", lo=0.1, hi=10000)
     network_rate: str = _p(
         "frame", "When Eq. (1)-(14) step: every 'frame' (the paper), or at 'reference' = "
         "reference_fps (every round(fps / reference_fps)-th frame), outputs held between",
