@@ -58,6 +58,13 @@ LIVE_DEPTH = 2
 #: the GIL passing between the threads kept the models' thread ~18 % in the kernel and
 #: FFmpeg's frame threads took ~125 us of CPU a frame: docs/performance.md, round 5).
 _DECODE_INLINE_AREA = 4
+#: Frames each model steps in turn before the next model steps them (one at a time for a
+#: live feed, whose decisions must not wait for later frames, and for a sink that reads a
+#: model's state, such as --mcap-layers). Stepping the models in turn at every
+#: frame let each evict the other's arrays from the core's caches: afvnn,lgmd cost 1.73x
+#: AFVNN frame by frame and 1.47x in chunks of 16, the sum of the two alone
+#: (docs/performance.md, round 6).
+CHUNK_FRAMES = 16
 T = TypeVar("T")
 
 
@@ -169,26 +176,16 @@ def run_frames_multi(
         for model, info in zip(models, infos, strict=True):
             tell_frame_rate(model, info.fps)
         start = time.perf_counter()
+        lanes = [_Lane(model, ks, store, mine)
+                 for model, ks, store, mine in zip(models, keys, stores, opened, strict=True)]
+        reads_model = any(getattr(sink, "reads_model", False) for lane in lanes
+                          for sink in lane.sinks)
+        chunk = 1 if feed is not None or reads_model else CHUNK_FRAMES
         try:
-            lanes = [(model, ks, ks[2:], store,
-                      [(sink, getattr(sink, "wants_source", False)) for sink in mine])
-                     for model, ks, store, mine in zip(models, keys, stores, opened, strict=True)]
-            for frame in between_frames(frames):
-                gray = frame.gray[None]
-                for model, ks, outputs, store, mine in lanes:
-                    out = model.step(gray)
-                    # (1,) arrays -> Python scalars; the record dict only when a sink reads it.
-                    row = (frame.index, frame.time_s, *[out[k].item() for k in outputs])
-                    store.append(row)
-                    if mine:
-                        record = dict(zip(ks, row, strict=True))
-                        for sink, source in mine:
-                            # A sink showing the input (--video) gets it at its own size.
-                            image = frame.source if source and frame.source is not None \
-                                else frame.gray
-                            sink.write(record, image)
-                if progress is not None:
-                    progress(frame.index + 1, infos[0].frame_count)
+            # A Ctrl-C waits for the end of a chunk: every model has stepped it, every
+            # sink has written it.
+            for batch in between_frames(_chunks(frames, chunk)):
+                _step_chunk(lanes, batch, progress, infos[0].frame_count)
         except KeyboardInterrupt:
             interrupted = True
         except VideoTruncatedError as exc:
@@ -225,6 +222,73 @@ def run_frames_multi(
             queued=queued,
         ))
     return results
+
+
+@dataclass
+class _Lane:
+    """One model of a pass and where its rows go."""
+
+    model: Any
+    keys: tuple[str, ...]
+    store: list[tuple[Any, ...]]
+    sinks: list[Sink]
+    sources: list[bool] = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.sources = [getattr(sink, "wants_source", False) for sink in self.sinks]
+
+
+def _chunks(frames: Iterable[Frame], size: int) -> Iterator[list[Frame]]:
+    """``frames`` in lists of ``size``.
+
+    A damaged video's error, or a Ctrl-C while the source blocks, comes after the
+    frames delivered before it, so that none is lost.
+    """
+    chunk: list[Frame] = []
+    try:
+        for frame in frames:
+            chunk.append(frame)
+            if len(chunk) == size:
+                yield chunk
+                chunk = []
+    except (VideoTruncatedError, KeyboardInterrupt):
+        if chunk:
+            yield chunk
+        raise
+    if chunk:
+        yield chunk
+
+
+def _step_chunk(lanes: Sequence[_Lane], frames: list[Frame], progress: Progress | None,
+                total: int | None) -> None:
+    """Step each model over ``frames`` in turn, then store and write their rows.
+
+    A second Ctrl-C meanwhile (the first waits for the chunk's end) keeps the frames
+    that every model has stepped, so that all tables end at the same frame.
+    """
+    rows: list[list[tuple[Any, ...]]] = [[] for _ in lanes]
+    try:
+        for lane, mine in zip(lanes, rows, strict=True):
+            outputs = lane.keys[2:]
+            for frame in frames:
+                out = lane.model.step(frame.gray[None])
+                # (1,) arrays -> Python scalars; the record dict only when a sink reads it.
+                mine.append((frame.index, frame.time_s, *[out[k].item() for k in outputs]))
+    finally:
+        done = min(map(len, rows), default=0)
+        for lane, mine in zip(lanes, rows, strict=True):
+            lane.store.extend(mine[:done])
+            if not lane.sinks:
+                continue
+            for row, frame in zip(mine[:done], frames, strict=False):
+                record = dict(zip(lane.keys, row, strict=True))
+                for sink, source in zip(lane.sinks, lane.sources, strict=True):
+                    # A sink showing the input (--video) gets it at its own size.
+                    image = frame.source if source and frame.source is not None \
+                        else frame.gray
+                    sink.write(record, image)
+        if progress is not None and done:
+            progress(frames[done - 1].index + 1, total)
 
 
 def run(

@@ -25,7 +25,7 @@ from afvnn_cli.cli.main import cli
 from afvnn_cli.mcap_reader import read_mcap_metadata
 from afvnn_cli.models.afvnn import AFVNNModel
 from afvnn_cli.params import Params
-from afvnn_cli.pipeline import frames_from_arrays, run_frames
+from afvnn_cli.pipeline import CHUNK_FRAMES, frames_from_arrays, run_frames
 from afvnn_cli.video import VideoSource, gray, resize
 from afvnn_cli.writers.base import RunInfo
 from afvnn_cli.writers.csv_writer import CSVWriter
@@ -538,16 +538,21 @@ class _Recorder:
 
 
 def test_ctrl_c_during_a_write_stops_at_a_frame_boundary() -> None:
-    """Ctrl-C landing inside one writer must not leave the writers a frame apart."""
+    """Ctrl-C landing inside one writer must not leave the writers a frame apart.
+
+    Files step in chunks of CHUNK_FRAMES frames, so the run stops at the end of the
+    chunk that was being written.
+    """
     model = AFVNNModel(Params(width=32, height=32))
-    images = [np.full((32, 32), 10 * i, np.uint8) for i in range(10)]
-    info = RunInfo("mem", FPS, 32, 32, 10, "afvnn", {}, ("frame", "time_s", *model.columns),
+    n = 3 * CHUNK_FRAMES
+    images = [np.full((32, 32), i % 250, np.uint8) for i in range(n)]
+    info = RunInfo("mem", FPS, 32, 32, n, "afvnn", {}, ("frame", "time_s", *model.columns),
                    model.debug_columns)
     first, second = _Recorder(interrupt_at=4), _Recorder()
     result = run_frames(frames_from_arrays(images, FPS), info, model, [first, second])
     assert result.interrupted and result.partial
     assert first.frames == second.frames == result.table["frame"].tolist()
-    assert 5 <= len(first.frames) < 10
+    assert first.frames == list(range(CHUNK_FRAMES))
     assert first.closed is True and second.closed is True
     # The handler is back: a Ctrl-C after the run is an ordinary KeyboardInterrupt.
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler

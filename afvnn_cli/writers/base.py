@@ -37,6 +37,11 @@ class Sink(Protocol):
     ``open`` is called once before the first record, ``close`` once after the last
     (``partial=True`` when the run was interrupted or the video was damaged), and
     ``abort`` instead of ``close`` when nothing valid can be written.
+
+    Optional attributes, read with ``getattr``: ``wants_source`` (true: ``frame`` is
+    the input at its own size and colour, not the model's gray frame) and
+    ``reads_model`` (true: ``write`` reads the model's state, so each record must
+    come before the model steps the next frame).
     """
 
     def open(self, info: RunInfo) -> None: ...

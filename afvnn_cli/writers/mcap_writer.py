@@ -220,6 +220,11 @@ class MCAPWriter:
         self.layers = layers
         self._file: AtomicFile | None = None
 
+    @property
+    def reads_model(self) -> bool:
+        """The layers are the model's state at the frame written (see :class:`Sink`)."""
+        return self.layers is not None
+
     def open(self, info: RunInfo) -> None:
         self.info = info
         self._keys = (*info.columns, *info.debug_columns)
