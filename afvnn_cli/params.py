@@ -159,6 +159,11 @@ class Params(ParamTable):
         "must be at least this far from the medulla's edges, a fraction of its side (an "
         "object entering the view is at its edge; so is an approach off to the side); 0 "
         "switches the gate off", lo=0, hi=0.5, hi_open=True)
+    ttc_flicker_gate: float = _p(
+        0.0, "alarm_rule 'time-to-contact': no alarm while the growth window holds a frame "
+        "that brightened or darkened every region of the view (a 4x4 grid) by more than this "
+        "fraction (a flicker, a light switched, an exposure step: a step, not a growth); 0 "
+        "switches the gate off", lo=0, hi=1, hi_open=True)
     ttc_persist: float = _p(
         0.1, "alarm_rule 'time-to-contact': the cue must hold this long, seconds (at "
         "least 1 frame)", lo=0, hi=10)

@@ -53,7 +53,7 @@ from afvnn_cli.models import make_model
 from afvnn_cli.models.afvnn import AFVNNModel
 from afvnn_cli.models.lgmd_params import LgmdParams
 from afvnn_cli.params import Params
-from afvnn_cli.pipeline import run, run_clip, run_live, run_models
+from afvnn_cli.pipeline import CHUNK_FRAMES, run, run_clip, run_live, run_models
 from afvnn_cli.synth import render
 from afvnn_cli.video import VideoSource
 from afvnn_cli.writers.csv_writer import CSVWriter
@@ -147,6 +147,15 @@ def two_models(frames: list[np.ndarray], small: Path, big: Path, repeats: int
                     model.step(stack)
         return go
 
+    def chunked(names: tuple[str, ...]) -> Callable[[], None]:
+        def go() -> None:
+            models = [make_model(n) for n in names]
+            for start in range(0, len(stacks), CHUNK_FRAMES):
+                for model in models:
+                    for stack in stacks[start:start + CHUNK_FRAMES]:
+                        model.step(stack)
+        return go
+
     def whole(video: Path, names: tuple[str, ...]) -> Callable[[], None]:
         def go() -> None:
             run_models(video, [make_model(n) for n in names],
@@ -155,9 +164,11 @@ def two_models(frames: list[np.ndarray], small: Path, big: Path, repeats: int
 
     one, two = ("afvnn",), ("afvnn", "lgmd")
     t = interleaved({"core afvnn": core(one), "core afvnn,lgmd": core(two),
+                     "core afvnn,lgmd chunked": chunked(two),
                      "128 afvnn": whole(small, one), "128 afvnn,lgmd": whole(small, two),
                      "640 afvnn": whole(big, one), "640 afvnn,lgmd": whole(big, two)}, repeats)
     return {"core": t["core afvnn,lgmd"] / t["core afvnn"],
+            "core_chunked": t["core afvnn,lgmd chunked"] / t["core afvnn"],
             "run_128": t["128 afvnn,lgmd"] / t["128 afvnn"],
             "run_640": t["640 afvnn,lgmd"] / t["640 afvnn"]}
 
@@ -490,7 +501,8 @@ def markdown(res: dict[str, Any]) -> str:
         two = res["two_models"]
         rows.append(
             f"| `afvnn,lgmd` / `afvnn`: cores, run on 128x128, run on 640x480 | "
-            f"{two['core']:.2f}x, **{two['run_128']:.2f}x**, **{two['run_640']:.2f}x** |")
+            f"{two['core']:.2f}x (in chunks {two['core_chunked']:.2f}x), "
+            f"**{two['run_128']:.2f}x**, **{two['run_640']:.2f}x** |")
     rows += [
         f"| live camera, {lv['frames']} frames 640x480 at 30 fps, `--model {name}` | "
         f"delivery -> decision p50 {lv['p50_ms']:.1f} ms, **p99 {lv['p99_ms']:.1f} ms**, max "

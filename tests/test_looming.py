@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -134,13 +135,29 @@ def test_the_border_gate_refuses_an_object_entering_the_view() -> None:
     assert len(first) and first[0] <= 36 - 3
 
 
+def test_the_flicker_gate_refuses_a_brightness_step() -> None:
+    # A still texture whose brightness steps every 10 frames: sum M jumps at each step,
+    # and the log slope across the jump reads as an approach (here on frames 12-14).
+    stream, _ = render("flicker", size=(128, 128), frames=40, fps=25.0, seed=0)
+    flicker = list(stream)
+    shipped = load_params("forward-camera")
+    ungated = AFVNNModel(replace(shipped, ttc_flicker_gate=0.0))
+    assert _run(ungated, flicker, 25.0)["alarm"].any()
+    assert not _run(AFVNNModel(shipped), flicker, 25.0)["alarm"].any()
+    # An approach changes part of the view, not all of it: the same alarms, gate or not.
+    loom = looming_frames(n=40, contact=36)
+    with_gate = _run(AFVNNModel(shipped), loom, 25.0)["alarm"]
+    assert np.array_equal(with_gate, _run(ungated, loom, 25.0)["alarm"])
+    assert np.flatnonzero(with_gate)[0] <= 36 - 3
+
+
 def test_new_options_change_nothing_while_off() -> None:
     frames = looming_frames(n=40, contact=36)
     base = _run(AFVNNModel(Params()), frames, 25.0)
     # Every cue parameter moved, but alarm_rule is the paper's: same records, same columns.
     moved = Params(ttc_threshold=5.0, ttc_exponent=1.0, growth_window=1.0, growth_floor=1.0,
                    ttc_min_level=0.0, ttc_expansion_gate=-1.0, ttc_persist=0.0, ttc_border_gate=0.3,
-                   reference_fps=60.0, network_rate="reference")
+                   ttc_flicker_gate=0.1, reference_fps=60.0, network_rate="reference")
     other = _run(AFVNNModel(moved), frames, 25.0)
     assert AFVNNModel(moved).debug_columns == AFVNNModel(Params()).debug_columns
     assert base.keys() == other.keys()

@@ -84,3 +84,16 @@ class Persistence:
     def step(self, condition: np.ndarray) -> np.ndarray:
         self._run = np.where(condition, self._run + 1, 0)
         return self._run >= self.span
+
+
+class WindowMax:
+    """The largest value fed over the last ``span`` frames, per stream."""
+
+    def __init__(self, span: int, batch: int = 1):
+        self._values = np.zeros((max(1, span), batch))
+        self._next = 0
+
+    def step(self, value: np.ndarray) -> np.ndarray:
+        self._values[self._next] = value
+        self._next = (self._next + 1) % len(self._values)
+        return self._values.max(axis=0)

@@ -18,6 +18,11 @@
 #   three values chosen per fold is 10.0/12 hit at 1.2/12 alarmed.
 #   Paper default: real 5/12 hit, 2/12 alarmed. LGMD tuned the same way, held out: 0.164,
 #   real 6/12 hit, 6/12 alarmed.
+#   ttc_flicker_gate was added after that study, by reasoning, not by search: a step of the
+#   whole view's brightness is no approach. It changes no alarm on the 24 real clips and no
+#   alarm before contact on the suite or the unseen seed-2 suite (it ends alarms at contact,
+#   where the object fills the view, a step too); it silences the flicker clip on all of 20
+#   seeds (9 alarmed without it): on the unseen seed-3 suite, negatives alarmed 4/27 -> 3/27.
 # Expect the cross-validated figure on footage of your own, not the training one.
 alarm_rule: time-to-contact
 medulla_response: rectified   # |m|: edges of either sign of Eq. (5)'s sum; grows as TTC^-3.5
@@ -29,4 +34,5 @@ growth_window: 0.3        # s: span of the least-squares slope of ln(sum M + flo
 growth_floor: 0.001       # keeps a near-zero sum (codec noise) from reading as growth
 ttc_min_level: 0.01       # sum M at least this: more than noise
 ttc_expansion_gate: 0.0   # the block directions must point outward on balance
+ttc_flicker_gate: 0.15    # no alarm across a step of every region's brightness (a flicker)
 ttc_persist: 0.1          # s the cue must hold

@@ -1,4 +1,4 @@
-"""Retina: the luminance scale of Eq. (1).
+"""Retina: the luminance scale of Eq. (1), and a change of the whole view's brightness.
 
 The stepper (:class:`~afvnn_cli.core.network.AFVNN`) takes Eq. (1) and (2)
 together, by linearity, in :class:`~afvnn_cli.core.lamina.CartridgeChange`; the
@@ -7,7 +7,60 @@ equations as printed are the tests' oracle (``tests/reference/as_written.py``).
 
 from __future__ import annotations
 
+import cv2
+import numpy as np
+
 
 def luminance_gain(scale: str) -> float:
     """Luminance per gray level: ``1/255`` for ``scale="unit"``, ``1`` for ``"8bit"``."""
     return 1.0 / 255.0 if scale == "unit" else 1.0
+
+
+def region_means(frames: np.ndarray, grid: int = 4) -> np.ndarray:
+    """Mean brightness of each cell of a ``grid x grid`` tiling, per stream (ours).
+
+    Parameters
+    ----------
+    frames
+        Shape ``(B, H, W)``, any real dtype.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(B, grid * grid)``, float64, row-major.
+    """
+    return np.stack([cv2.resize(np.asarray(f, dtype=np.float32), (grid, grid),
+                                interpolation=cv2.INTER_AREA).ravel()
+                     for f in frames]).astype(np.float64)
+
+
+def shared_change(now: np.ndarray, before: np.ndarray) -> np.ndarray:
+    """The brightness change that every region shares, a fraction (ours, not in the paper).
+
+    Each region's change is ``r = (now - before) / max(now, before)``; where all of
+    a stream's regions changed the same way, the result is the smallest ``|r|``,
+    else 0. A flicker, a light switched on or an exposure step brightens or darkens
+    every region at once; a moving or approaching object changes some of them.
+
+    Parameters
+    ----------
+    now, before
+        :func:`region_means` of two frames, shape ``(B, regions)``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(B,)``, in ``[0, 1]`` for non-negative brightness.
+
+    Examples
+    --------
+    >>> before = np.array([[100.0, 100.0, 50.0, 50.0]])
+    >>> shared_change(before * 1.25, before).round(3).tolist()  # every region 25 % up
+    [0.2]
+    >>> shared_change(before + [[10, 0, 0, 0]], before).tolist()  # one region only
+    [0.0]
+    """
+    scale = np.maximum(np.maximum(now, before), 1e-12)
+    r = (now - before) / scale
+    same = np.all(r > 0, axis=-1) | np.all(r < 0, axis=-1)
+    return np.where(same, np.abs(r).min(axis=-1), 0.0)

@@ -14,12 +14,14 @@ from afvnn_cli.avcdm.direction import (
 from afvnn_cli.avcdm.looming import (
     GrowthRate,
     Persistence,
+    WindowMax,
     slope_span,
     time_to_contact,
     window_frames,
 )
 from afvnn_cli.avcdm.spiking import AdaptiveThreshold
 from afvnn_cli.core.network import AFVNN, PRIMING_STEPS, NetworkOutput
+from afvnn_cli.core.retina import region_means, shared_change
 from afvnn_cli.models.base import PlotStyle, check_frames
 from afvnn_cli.models.clock import NetworkClock
 from afvnn_cli.params import Params
@@ -90,8 +92,11 @@ class AFVNNModel:
         self.threshold = AdaptiveThreshold(l, lam, P.tau, P.eps, P.spike_at_zero, self.batch)
         self.direction = DirectionBlocks(P.A_l, P.B_l, P.dt, P.shunting, P.direction_input)
         self.window = SpikeWindow(S_p, N_p, self.batch)
-        self.growth = GrowthRate(slope_span(P.growth_window, fps), fps,
-                                 P.growth_floor, self.batch)
+        span = slope_span(P.growth_window, fps)
+        self.growth = GrowthRate(span, fps, P.growth_floor, self.batch)
+        # The brightness steps of the frames the growth slope spans (ttc_flicker_gate).
+        self.flicker = WindowMax(span, self.batch)
+        self._regions: np.ndarray | None = None
         self.persistence = Persistence(window_frames(P.ttc_persist, fps), self.batch)
 
     def step(self, frames: np.ndarray) -> dict[str, np.ndarray]:
@@ -122,6 +127,8 @@ class AFVNNModel:
             if P.ttc_border_gate > 0:
                 i_t &= border_margin(self.direction.potentials, centres,
                                      out.m2.shape[-2:]) >= P.ttc_border_gate
+            if P.ttc_flicker_gate > 0:
+                i_t &= self._brightness_step(frames) <= P.ttc_flicker_gate
             alarm = self.persistence.step(i_t)
         else:
             alarm = collision_alarm(i_d, i_p, self.rule, i_e)
@@ -145,3 +152,14 @@ class AFVNNModel:
         if self.rule is AlarmRule.TIME_TO_CONTACT:
             record.update(growth_rate=g, time_to_contact=ttc, expansion_index=expansion)
         return record
+
+    def _brightness_step(self, frames: np.ndarray) -> np.ndarray:
+        """The largest change of the whole view's brightness over the growth window.
+
+        A step of every region's brightness (:func:`shared_change`) makes sum M jump,
+        and a log slope across the jump reads as an approach that is not there.
+        """
+        regions = region_means(frames)
+        before = regions if self._regions is None else self._regions
+        self._regions = regions
+        return self.flicker.step(shared_change(regions, before))
