@@ -154,6 +154,9 @@ class Params(ParamTable):
     ttc_expansion_gate: float = _p(
         0.0, "alarm_rule 'time-to-contact': the expansion index must exceed this; -1 "
         "switches the gate off", lo=-1, hi=1, hi_open=True)
+    ttc_expansion_window: float = _p(
+        0.0, "alarm_rule 'time-to-contact': the expansion gate reads the expansion index "
+        "averaged over this many seconds (0: the frame's own)", lo=0, hi=10)
     ttc_border_gate: float = _p(
         0.0, "alarm_rule 'time-to-contact': the centre of the block directions' activity "
         "must be at least this far from the medulla's edges, a fraction of its side (an "

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import replace
 from pathlib import Path
 
+import cv2
 import numpy as np
 import pytest
 from helpers import looming_frames
@@ -151,13 +152,31 @@ def test_the_flicker_gate_refuses_a_brightness_step() -> None:
     assert np.flatnonzero(with_gate)[0] <= 36 - 3
 
 
+def test_the_expansion_window_carries_the_gate_over_a_one_step_dip() -> None:
+    # A ball rolling toward a low camera, at 60 fps: as its image crosses the direction
+    # blocks' tiling, one network step's expansion index dips below 0 five frames before
+    # contact and resets the persistence, so the cue alarms only after contact. The
+    # index averaged over 0.1 s stays positive, and the alarm comes 5 frames early.
+    stream, regions = render("ttc-ground", size=(320, 240), frames=180, fps=60.0, seed=3)
+    frames = [cv2.resize(f, (128, 128), interpolation=cv2.INTER_AREA) for f in stream]
+    (start, contact), = regions
+    shipped = load_params("forward-camera")
+    assert shipped.ttc_expansion_window == 0.1
+    one_frame = _run(AFVNNModel(replace(shipped, ttc_expansion_window=0.0)), frames, 60.0)
+    assert not one_frame["alarm"][:contact + 1].any()
+    assert (one_frame["expansion_index"][start:contact] < 0).any()
+    first = np.flatnonzero(_run(AFVNNModel(shipped), frames, 60.0)["alarm"])[0]
+    assert start - 10 <= first <= contact - 3
+
+
 def test_new_options_change_nothing_while_off() -> None:
     frames = looming_frames(n=40, contact=36)
     base = _run(AFVNNModel(Params()), frames, 25.0)
     # Every cue parameter moved, but alarm_rule is the paper's: same records, same columns.
     moved = Params(ttc_threshold=5.0, ttc_exponent=1.0, growth_window=1.0, growth_floor=1.0,
                    ttc_min_level=0.0, ttc_expansion_gate=-1.0, ttc_persist=0.0, ttc_border_gate=0.3,
-                   ttc_flicker_gate=0.1, reference_fps=60.0, network_rate="reference")
+                   ttc_flicker_gate=0.1, ttc_expansion_window=0.5, reference_fps=60.0,
+                   network_rate="reference")
     other = _run(AFVNNModel(moved), frames, 25.0)
     assert AFVNNModel(moved).debug_columns == AFVNNModel(Params()).debug_columns
     assert base.keys() == other.keys()

@@ -86,14 +86,24 @@ class Persistence:
         return self._run >= self.span
 
 
-class WindowMax:
-    """The largest value fed over the last ``span`` frames, per stream."""
+class RecentValues:
+    """The values fed over the last ``span`` frames, per stream (fewer until ``span`` came).
+
+    Examples
+    --------
+    >>> recent = RecentValues(span=2)
+    >>> [recent.step(np.array([v])).mean(axis=0).tolist() for v in (1.0, 3.0, 5.0)]
+    [[1.0], [2.0], [4.0]]
+    """
 
     def __init__(self, span: int, batch: int = 1):
         self._values = np.zeros((max(1, span), batch))
         self._next = 0
+        self._seen = 0
 
     def step(self, value: np.ndarray) -> np.ndarray:
+        """Feed one value per stream, shape ``(B,)``; returns ``(frames, B)``, in no order."""
         self._values[self._next] = value
         self._next = (self._next + 1) % len(self._values)
-        return self._values.max(axis=0)
+        self._seen = min(self._seen + 1, len(self._values))
+        return self._values[:self._seen]

@@ -23,6 +23,9 @@
 #   alarm before contact on the suite or the unseen seed-2 suite (it ends alarms at contact,
 #   where the object fills the view, a step too); it silences the flicker clip on all of 20
 #   seeds (9 alarmed without it): on the unseen seed-3 suite, negatives alarmed 4/27 -> 3/27.
+#   ttc_expansion_window likewise: one frame's expansion index dips as an image crosses the
+#   direction blocks; averaged over 0.1 s, a ball rolling at a 60 fps camera is warned 5
+#   frames before contact on 9 of 9 suite seeds (2 of 9 without), real clips' outcomes equal.
 # Expect the cross-validated figure on footage of your own, not the training one.
 alarm_rule: time-to-contact
 medulla_response: rectified   # |m|: edges of either sign of Eq. (5)'s sum; grows as TTC^-3.5
@@ -34,5 +37,6 @@ growth_window: 0.3        # s: span of the least-squares slope of ln(sum M + flo
 growth_floor: 0.001       # keeps a near-zero sum (codec noise) from reading as growth
 ttc_min_level: 0.01       # sum M at least this: more than noise
 ttc_expansion_gate: 0.0   # the block directions must point outward on balance
+ttc_expansion_window: 0.1 # s: ... on balance over the last 0.1 s, not in one frame
 ttc_flicker_gate: 0.15    # no alarm across a step of every region's brightness (a flicker)
 ttc_persist: 0.1          # s the cue must hold

@@ -14,7 +14,7 @@ from afvnn_cli.avcdm.direction import (
 from afvnn_cli.avcdm.looming import (
     GrowthRate,
     Persistence,
-    WindowMax,
+    RecentValues,
     slope_span,
     time_to_contact,
     window_frames,
@@ -95,7 +95,9 @@ class AFVNNModel:
         span = slope_span(P.growth_window, fps)
         self.growth = GrowthRate(span, fps, P.growth_floor, self.batch)
         # The brightness steps of the frames the growth slope spans (ttc_flicker_gate).
-        self.flicker = WindowMax(span, self.batch)
+        self.flicker = RecentValues(span, self.batch)
+        self.recent_expansion = RecentValues(window_frames(P.ttc_expansion_window, fps),
+                                             self.batch)
         self._regions: np.ndarray | None = None
         self.persistence = Persistence(window_frames(P.ttc_persist, fps), self.batch)
 
@@ -123,7 +125,7 @@ class AFVNNModel:
                  else np.zeros(self.batch))
             ttc = time_to_contact(g, P.ttc_exponent)
             i_t = ((ttc <= P.ttc_threshold) & (out.medulla_sum >= P.ttc_min_level)
-                   & (expansion > P.ttc_expansion_gate))
+                   & (self._expansion(expansion) > P.ttc_expansion_gate))
             if P.ttc_border_gate > 0:
                 i_t &= border_margin(self.direction.potentials, centres,
                                      out.m2.shape[-2:]) >= P.ttc_border_gate
@@ -162,4 +164,14 @@ class AFVNNModel:
         regions = region_means(frames)
         before = regions if self._regions is None else self._regions
         self._regions = regions
-        return self.flicker.step(shared_change(regions, before))
+        return self.flicker.step(shared_change(regions, before)).max(axis=0)
+
+    def _expansion(self, expansion: np.ndarray) -> np.ndarray:
+        """The expansion index the gate reads: its mean over ``ttc_expansion_window``.
+
+        One frame's index flickers as an image crosses the direction blocks' tiling; the
+        growth it gates is a slope over ``growth_window``.
+        """
+        if self.params.ttc_expansion_window <= 0:
+            return expansion
+        return self.recent_expansion.step(expansion).mean(axis=0)
