@@ -10,12 +10,13 @@ from __future__ import annotations
 import functools
 import os
 import time
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Generator, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 
+from afvnn_cli import decoder_process
 from afvnn_cli.errors import OutputError, ParamError, VideoError, VideoTruncatedError
 from afvnn_cli.frames_in import ARRAY_SOURCE, first_image, frame_stack, is_in_memory
 from afvnn_cli.frames_in import frames as in_memory_frames
@@ -52,11 +53,12 @@ Source = Any
 _HAND_OVER_BYTES = 2 << 20
 #: Frames of a live source that may wait for the models; more push out the oldest.
 LIVE_DEPTH = 2
-#: An input of at most this many times the models' pixels decodes inline, on one FFmpeg
-#: thread, even when decode-ahead is asked: such a frame decodes in less time than a
-#: reader thread costs (a 128x128 frame in ~45 us against AFVNN's ~200 us step, while
-#: the GIL passing between the threads kept the models' thread ~18 % in the kernel and
-#: FFmpeg's frame threads took ~125 us of CPU a frame: docs/performance.md, round 5).
+#: An input of at most this many times the models' pixels never decodes on a reader
+#: thread, and on one FFmpeg thread: such a frame decodes in less time than a reader
+#: thread costs (a 128x128 frame in ~45 us against AFVNN's ~200 us step, while the GIL
+#: passing between the threads kept the models' thread ~18 % in the kernel and FFmpeg's
+#: frame threads took ~125 us of CPU a frame: docs/performance.md, round 5). It decodes
+#: in a child process where one can be forked and a core is free, else inline (round 7).
 _DECODE_INLINE_AREA = 4
 #: Frames each model steps in turn before the next model steps them (one at a time for a
 #: live feed, whose decisions must not wait for later frames, and for a sink that reads a
@@ -374,10 +376,12 @@ def run_models(
     video decoder's threads (:class:`~afvnn_cli.video.VideoSource`; ``None``:
     FFmpeg's choice); ``decode_ahead`` decodes on a reader thread while the models
     run (off: all on the caller's thread, for a worker that has one core). Frames
-    of at most 4x the models' pixels decode on the caller's thread whatever
-    ``decode_ahead`` says (on one FFmpeg thread unless ``decode_threads`` is given):
-    decoding one costs less than handing it over. A camera or a stream runs as
-    :func:`run_live`.
+    of at most 4x the models' pixels never go to a reader thread (on one FFmpeg
+    thread unless ``decode_threads`` is given): decoding one costs less than
+    handing it over between threads. With ``decode_ahead`` a forked child process
+    decodes them (:mod:`afvnn_cli.decoder_process`: a file, on Linux, this process
+    running one thread, no sink showing the input in colour); else the caller's
+    thread does. A camera or a stream runs as :func:`run_live`.
 
     Raises
     ------
@@ -390,9 +394,13 @@ def run_models(
     colour = wants_source(sinks_per_model)
     size = frame_size(models)
     video = VideoSource(source, size, decode_threads, colour)
+    in_child = False
     if (decode_ahead and not video.is_live and video.input_width * video.input_height
             <= _DECODE_INLINE_AREA * size[0] * size[1]):
         decode_ahead = False
+        # Decoded in a forked child, whose decoding leaves this core's caches to the
+        # models (docs/performance.md, round 7); colour frames are not sent over.
+        in_child = not colour and decoder_process.available(video.source)
         if decode_threads is None:
             # FFmpeg's threads are fixed when it opens the file: open it again (~1 ms).
             video.close()
@@ -402,23 +410,30 @@ def run_models(
                         name=video.name)
     infos = _infos(video.name, video.fps, video.input_width, video.input_height,
                    video.frame_count, models)
-    # Decode on a reader thread, overlapping the models; closing joins it. The reader
-    # decodes and converts to gray, the resize runs here (the split measured fastest,
-    # docs/performance.md); two hand-overs of at most ~2 MiB of images each bound the
-    # queue's memory, and many small frames go over in one.
-    pixel_bytes = 3 if colour else 1
-    batch = max(1, _HAND_OVER_BYTES // max(1, video.input_width * video.input_height
-                                           * pixel_bytes))
-    images = (prefetch(video.images(), depth=2, batch=batch) if decode_ahead
-              else video.images())
-    it = video.frames(images)
+    images: Generator[np.ndarray, None, None] | None
+    if in_child:
+        threads = 1 if decode_threads is None else decode_threads
+        it = decoder_process.relay(video, lambda: VideoSource(source, size, threads))
+        images = None
+    else:
+        # Decode on a reader thread, overlapping the models; closing joins it. The reader
+        # decodes and converts to gray, the resize runs here (the split measured fastest,
+        # docs/performance.md); two hand-overs of at most ~2 MiB of images each bound the
+        # queue's memory, and many small frames go over in one.
+        pixel_bytes = 3 if colour else 1
+        batch = max(1, _HAND_OVER_BYTES // max(1, video.input_width * video.input_height
+                                               * pixel_bytes))
+        images = (prefetch(video.images(), depth=2, batch=batch) if decode_ahead
+                  else video.images())
+        it = video.frames(images)
     try:
         # Peek the first frame so that an empty video fails before any output is opened.
         first = next(it)
         return run_frames_multi(_chain(first, it), infos, models, sinks_per_model, progress)
     finally:
         it.close()
-        images.close()
+        if images is not None:
+            images.close()
 
 
 def run_live(

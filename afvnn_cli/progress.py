@@ -28,15 +28,18 @@ def frame_progress(enabled: bool, label: str) -> Iterator[Callable[[int, int | N
         TimeRemainingColumn(),
         console=err_console,
         transient=True,
+        # No refresh thread: the updates below redraw the bar. A thread of its own would
+        # keep a run from decoding in a forked process (decoder_process.available).
+        auto_refresh=False,
     ) as bar:
         task = bar.add_task(label, total=None)
         shown = [-_PROGRESS_EVERY_S]
 
         def update(done: int, total: int | None) -> None:
-            # The bar redraws 10 times a second; an update per frame would cost ~10 us each.
+            # The bar redraws 20 times a second; an update per frame would cost ~10 us each.
             now = time.monotonic()
             if now - shown[0] >= _PROGRESS_EVERY_S or done == total:
                 shown[0] = now
-                bar.update(task, completed=done, total=total)
+                bar.update(task, completed=done, total=total, refresh=True)
 
         yield update

@@ -46,6 +46,7 @@ import cv2
 import numpy as np
 
 from afvnn_cli.batch import find_videos
+from afvnn_cli.decoder_process import core_free
 from afvnn_cli.evaluation.metrics import score_video
 from afvnn_cli.frame_cache import load_frames
 from afvnn_cli.labels import read_labels, write_labels
@@ -177,22 +178,32 @@ def small_video(video: Path, tmp: Path, repeats: int) -> dict[str, float]:
     """End to end on a 128x128 video against the core alone on its frames, side by side.
 
     Every variant is ``pipeline.run_models`` as ``afvnn detect`` calls it (decode
-    ahead): no output, a CSV, an MCAP; "core" steps the model over the decoded
-    frames in memory.
+    ahead: in a child process for such small frames, when a core is free): no
+    output, a CSV, an MCAP; "detect, decoded here" decodes on the models' thread,
+    as rounds 5 and 6 did; "core" steps the model over the decoded frames in memory.
+    ``core free`` is the share of those runs before which
+    ``decoder_process.core_free`` found a core free (sampled just before each run;
+    the run itself looks again, a moment later).
     """
     with VideoSource(video) as source:
         stacks = [frame.gray[None] for frame in source]
+    free: list[bool] = []
 
     def run_with(*sinks: Callable[[], Any]) -> Callable[[], None]:
-        return lambda: run_models(video, [make_model("afvnn")], [[s() for s in sinks]])
+        def go() -> None:
+            free.append(core_free())
+            run_models(video, [make_model("afvnn")], [[s() for s in sinks]])
+        return go
 
     t = interleaved({"core": _feed("afvnn", stacks),
                      "detect": run_with(),
+                     "detect, decoded here": lambda: run_models(
+                         video, [make_model("afvnn")], decode_ahead=False, decode_threads=1),
                      "detect --csv": run_with(lambda: CSVWriter(tmp / "s.csv")),
                      "detect --mcap": run_with(lambda: MCAPWriter(tmp / "s.mcap")),
                      "decode only": lambda: decode_only(video)}, repeats)
     n = len(stacks)
-    out: dict[str, float] = {"frames": n}
+    out: dict[str, float] = {"frames": n, "core free": sum(free) / len(free)}
     for key, seconds in t.items():
         out[f"{key} fps"] = n / seconds
         out[f"{key} / core"] = t["core"] / seconds
@@ -496,7 +507,9 @@ def markdown(res: dict[str, Any]) -> str:
             f"--csv / --mcap / decode only | {sv['core fps']:,.0f} / {sv['detect fps']:,.0f} / "
             f"{sv['detect --csv fps']:,.0f} / {sv['detect --mcap fps']:,.0f} / "
             f"{sv['decode only fps']:,.0f} f/s: detect **{sv['detect / core']:.2f}x** core "
-            f"(--csv {sv['detect --csv / core']:.2f}x, --mcap {sv['detect --mcap / core']:.2f}x) |")
+            f"(--csv {sv['detect --csv / core']:.2f}x, --mcap {sv['detect --mcap / core']:.2f}x; "
+            f"decoded on the models' thread {sv['detect, decoded here / core']:.2f}x; a core "
+            f"free at {sv['core free']:.0%} of the starts) |")
     if "two_models" in res:
         two = res["two_models"]
         rows.append(
