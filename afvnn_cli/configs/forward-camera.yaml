@@ -4,7 +4,8 @@
 #
 # The alarm is the time-to-contact cue (docs/model.md): the relative growth rate g of the
 # summed medulla output gives a time to contact n / g; alarm while it is <= 0.8 s, the view
-# expands and the sum is large enough, for 0.1 s in a row.
+# expands (on balance over 0.1 s), the sum is large enough and no step of the whole view's
+# brightness lies in the slope's window, for 0.1 s in a row.
 #
 # Evidence (docs/evaluation.md, "Forward-camera configuration"; benchmarks/tune_forward_camera.sh):
 #   afvnn tune REAL-CLIPS SUITE --params forward-camera --space (the six ttc_/growth_ keys)
