@@ -25,8 +25,8 @@
 #   where the object fills the view, a step too); it silences the flicker clip on all of 20
 #   seeds (9 alarmed without it): on the unseen seed-3 suite, negatives alarmed 4/27 -> 3/27.
 #   ttc_expansion_window likewise: one frame's expansion index dips as an image crosses the
-#   direction blocks; averaged over 0.1 s, a ball rolling at a 60 fps camera is warned 5
-#   frames before contact on 9 of 9 suite seeds (2 of 9 without), real clips' outcomes equal.
+#   direction blocks; averaged over 0.1 s, a ball rolling at a 60 fps camera is warned 5-6
+#   frames before contact on 9 of 9 suite seeds (1 of 9 without), real clips' outcomes equal.
 # Expect the cross-validated figure on footage of your own, not the training one.
 alarm_rule: time-to-contact
 medulla_response: rectified   # |m|: edges of either sign of Eq. (5)'s sum; grows as TTC^-3.5
