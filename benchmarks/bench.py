@@ -140,20 +140,13 @@ def two_models(frames: list[np.ndarray], small: Path, big: Path, repeats: int
     """
     stacks = [f[None] for f in frames]
 
-    def core(names: tuple[str, ...]) -> Callable[[], None]:
+    def core(names: tuple[str, ...], chunk: int = 1) -> Callable[[], None]:
+        """Each model steps ``chunk`` frames before the next one steps them."""
         def go() -> None:
             models = [make_model(n) for n in names]
-            for stack in stacks:
+            for start in range(0, len(stacks), chunk):
                 for model in models:
-                    model.step(stack)
-        return go
-
-    def chunked(names: tuple[str, ...]) -> Callable[[], None]:
-        def go() -> None:
-            models = [make_model(n) for n in names]
-            for start in range(0, len(stacks), CHUNK_FRAMES):
-                for model in models:
-                    for stack in stacks[start:start + CHUNK_FRAMES]:
+                    for stack in stacks[start:start + chunk]:
                         model.step(stack)
         return go
 
@@ -165,7 +158,7 @@ def two_models(frames: list[np.ndarray], small: Path, big: Path, repeats: int
 
     one, two = ("afvnn",), ("afvnn", "lgmd")
     t = interleaved({"core afvnn": core(one), "core afvnn,lgmd": core(two),
-                     "core afvnn,lgmd chunked": chunked(two),
+                     "core afvnn,lgmd chunked": core(two, CHUNK_FRAMES),
                      "128 afvnn": whole(small, one), "128 afvnn,lgmd": whole(small, two),
                      "640 afvnn": whole(big, one), "640 afvnn,lgmd": whole(big, two)}, repeats)
     return {"core": t["core afvnn,lgmd"] / t["core afvnn"],
