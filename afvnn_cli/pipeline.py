@@ -178,11 +178,11 @@ def run_frames_multi(
         for model, info in zip(models, infos, strict=True):
             tell_frame_rate(model, info.fps)
         start = time.perf_counter()
-        lanes = [_Lane(model, ks, store, mine)
-                 for model, ks, store, mine in zip(models, keys, stores, opened, strict=True)]
-        reads_model = any(getattr(sink, "reads_model", False) for lane in lanes
-                          for sink in lane.sinks)
+        reads_model = any(getattr(sink, "reads_model", False) for mine in opened
+                          for sink in mine)
         chunk = 1 if feed is not None or reads_model else CHUNK_FRAMES
+        lanes = [_Lane(model, ks, store, mine, chunk > 1)
+                 for model, ks, store, mine in zip(models, keys, stores, opened, strict=True)]
         try:
             # A Ctrl-C waits for the end of a chunk: every model has stepped it, every
             # sink has written it.
@@ -228,16 +228,24 @@ def run_frames_multi(
 
 @dataclass
 class _Lane:
-    """One model of a pass and where its rows go."""
+    """One model of a pass and where its rows go.
+
+    ``step_chunk`` is the model's own step over a chunk of frames at once, when it has
+    one (LGMD: ``LgmdModel.step_chunk``) and the pass steps in chunks; else ``None``
+    and the model steps frame by frame.
+    """
 
     model: Any
     keys: tuple[str, ...]
     store: list[tuple[Any, ...]]
     sinks: list[Sink]
+    chunked: bool = False
     sources: list[bool] = field(init=False)
+    step_chunk: Callable[[np.ndarray], dict[str, np.ndarray]] | None = field(init=False)
 
     def __post_init__(self) -> None:
         self.sources = [getattr(sink, "wants_source", False) for sink in self.sinks]
+        self.step_chunk = getattr(self.model, "step_chunk", None) if self.chunked else None
 
 
 def _chunks(frames: Iterable[Frame], size: int) -> Iterator[list[Frame]]:
@@ -272,6 +280,14 @@ def _step_chunk(lanes: Sequence[_Lane], frames: list[Frame], progress: Progress 
     try:
         for lane, mine in zip(lanes, rows, strict=True):
             outputs = lane.keys[2:]
+            if lane.step_chunk is not None:
+                # (T,) arrays -> Python scalars, a column at a time; the rows only once the
+                # model has stepped the whole chunk.
+                out = lane.step_chunk(np.stack([frame.gray for frame in frames]))
+                mine.extend(zip([frame.index for frame in frames],
+                                [frame.time_s for frame in frames],
+                                *[out[k].tolist() for k in outputs], strict=True))
+                continue
             for frame in frames:
                 out = lane.model.step(frame.gray[None])
                 # (1,) arrays -> Python scalars; the record dict only when a sink reads it.

@@ -53,15 +53,25 @@ class _Log:
 
 
 def _logged(model: Any, events: list[tuple[str, int]], name: str) -> Any:
-    """Wrap ``model.step`` so that each step is an event."""
-    step, count = model.step, [0]
+    """Wrap ``model.step`` (and ``step_chunk``, a frame an event) so that each step is an event."""
+    step, step_chunk, count = model.step, getattr(model, "step_chunk", None), [0]
+
+    def tick(frames: int) -> None:
+        for _ in range(frames):
+            events.append((f"step {name}", count[0]))
+            count[0] += 1
 
     def logged(frames: np.ndarray) -> dict[str, np.ndarray]:
-        events.append((f"step {name}", count[0]))
-        count[0] += 1
+        tick(1)
         return step(frames)
 
+    def logged_chunk(frames: np.ndarray) -> dict[str, np.ndarray]:
+        tick(len(frames))
+        return step_chunk(frames)
+
     model.step = logged
+    if step_chunk is not None:
+        model.step_chunk = logged_chunk
     return model
 
 
