@@ -18,7 +18,9 @@ so that load from other processes hits them alike):
    with OpenCV on one thread;
 7. ``afvnn detect`` in-process on a 3,000-frame 128x128 video (no output, CSV, MCAP)
    against the core alone on its frames;
-8. ``afvnn,lgmd`` against ``afvnn``: cores, and runs on the 128x128 and 640x480 videos;
+8. ``afvnn,lgmd`` against ``afvnn``: cores (frame by frame, in chunks, LGMD's chunks in
+   one ``step_chunk`` call), and runs on the 128x128 and 640x480 videos; LGMD's
+   ``step_chunk`` against its ``step``;
 9. a live camera (a thread delivering 640x480 frames at 30 fps): delivery -> decision
    latency p50 / p99 / max, frames dropped and queued, for afvnn and afvnn,lgmd;
 10. one AFVNN evaluation of the real clips from the frame cache, in CPU time.
@@ -139,13 +141,20 @@ def two_models(frames: list[np.ndarray], small: Path, big: Path, repeats: int
     does, on the 3,000-frame 128x128 video and on the 640x480 one.
     """
     stacks = [f[None] for f in frames]
+    stream = np.stack(frames)
 
-    def core(names: tuple[str, ...], chunk: int = 1) -> Callable[[], None]:
-        """Each model steps ``chunk`` frames before the next one steps them."""
+    def core(names: tuple[str, ...], chunk: int = 1, at_once: bool = False
+             ) -> Callable[[], None]:
+        """Each model steps ``chunk`` frames before the next one steps them; ``at_once``: a
+        model with a ``step_chunk`` (LGMD) steps them in one call, as the pipeline does."""
         def go() -> None:
             models = [make_model(n) for n in names]
+            steppers = [getattr(m, "step_chunk", None) if at_once else None for m in models]
             for start in range(0, len(stacks), chunk):
-                for model in models:
+                for model, step_chunk in zip(models, steppers, strict=True):
+                    if step_chunk is not None:
+                        step_chunk(stream[start:start + chunk])
+                        continue
                     for stack in stacks[start:start + chunk]:
                         model.step(stack)
         return go
@@ -159,10 +168,17 @@ def two_models(frames: list[np.ndarray], small: Path, big: Path, repeats: int
     one, two = ("afvnn",), ("afvnn", "lgmd")
     t = interleaved({"core afvnn": core(one), "core afvnn,lgmd": core(two),
                      "core afvnn,lgmd chunked": core(two, CHUNK_FRAMES),
+                     "core afvnn,lgmd chunked, lgmd at once": core(two, CHUNK_FRAMES, True),
+                     "core lgmd": core(("lgmd",)),
+                     "core lgmd at once": core(("lgmd",), CHUNK_FRAMES, True),
                      "128 afvnn": whole(small, one), "128 afvnn,lgmd": whole(small, two),
                      "640 afvnn": whole(big, one), "640 afvnn,lgmd": whole(big, two)}, repeats)
     return {"core": t["core afvnn,lgmd"] / t["core afvnn"],
             "core_chunked": t["core afvnn,lgmd chunked"] / t["core afvnn"],
+            "core_at_once": t["core afvnn,lgmd chunked, lgmd at once"] / t["core afvnn"],
+            "lgmd_at_once": t["core lgmd at once"] / t["core lgmd"],
+            "lgmd_us": t["core lgmd"] / len(frames) * 1e6,
+            "afvnn_us": t["core afvnn"] / len(frames) * 1e6,
             "run_128": t["128 afvnn,lgmd"] / t["128 afvnn"],
             "run_640": t["640 afvnn,lgmd"] / t["640 afvnn"]}
 
@@ -505,10 +521,12 @@ def markdown(res: dict[str, Any]) -> str:
             f"free at {sv['core free']:.0%} of the starts) |")
     if "two_models" in res:
         two = res["two_models"]
-        rows.append(
+        rows += [
             f"| `afvnn,lgmd` / `afvnn`: cores, run on 128x128, run on 640x480 | "
-            f"{two['core']:.2f}x (in chunks {two['core_chunked']:.2f}x), "
-            f"**{two['run_128']:.2f}x**, **{two['run_640']:.2f}x** |")
+            f"{two['core']:.2f}x (in chunks {two['core_chunked']:.2f}x, LGMD's chunks at once "
+            f"{two['core_at_once']:.2f}x), **{two['run_128']:.2f}x**, **{two['run_640']:.2f}x** |",
+            f"| LGMD core: a chunk at once (`step_chunk`) / frame by frame; AFVNN, LGMD a frame | "
+            f"**{two['lgmd_at_once']:.2f}x**; {two['afvnn_us']:.0f} us, {two['lgmd_us']:.0f} us |"]
     rows += [
         f"| live camera, {lv['frames']} frames 640x480 at 30 fps, `--model {name}` | "
         f"delivery -> decision p50 {lv['p50_ms']:.1f} ms, **p99 {lv['p99_ms']:.1f} ms**, max "
