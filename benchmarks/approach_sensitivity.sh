@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # How the warning before contact depends on the approach: the suite's constant-speed disc
 # (ttc-looming, 320x240 at 30 fps, 90 frames, contact at frame 80) varied one parameter at
-# a time (size, contrast, sensor noise, background, position, camera shake), 3 seeds each,
-# scored as docs/evaluation.md ("How much warning, and what takes it away") scores it:
-# frames from the first alarm to contact, per seed ("-": no alarm before contact). About
-# 2 min here.
+# a time (size, contrast, sensor noise, background, position, camera or object shake), 3
+# seeds each, scored as docs/evaluation.md ("How much warning, and what takes it away")
+# scores it: frames from the first alarm to contact, per seed ("-": no alarm from 10
+# frames before the labelled region up to contact). About 1 min here.
 #
 #   benchmarks/approach_sensitivity.sh [OUTDIR]     (default /tmp/afvnn-sensitivity)
 #
@@ -34,6 +34,8 @@ variants=(
   "shake_0.002 shake=0.002"
   "shake_0.004 shake=0.004"
   "shake_0.008 shake=0.008"
+  "object_shake_0.004 object_shake=0.004"
+  "object_shake_0.008 object_shake=0.008"
 )
 for variant in "${variants[@]}"; do
   read -r -a words <<< "$variant"

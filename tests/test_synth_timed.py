@@ -115,6 +115,27 @@ def test_receding_lateral_and_near_miss_move_as_stated() -> None:
     assert 10 < len(visible) < 90 and miss[-1].min() == 200  # and leaves the view
 
 
+def test_object_shake_moves_the_object_and_leaves_the_background_still() -> None:
+    kwargs = {"size": (160, 120), "frames": 12, "fps": 30.0, "seed": 4, "noise": 0.0,
+              "size_1s": 0.1, "contact_s": 1.0}
+    still = frames_of("ttc-looming", **kwargs)
+    wobbly = frames_of("ttc-looming", object_shake=0.02, **kwargs)
+    shaken = frames_of("ttc-looming", shake=0.02, **kwargs)
+    for a, b in zip(still, wobbly, strict=True):
+        # A disc of radius <= 20 px shifted by up to ~3 std (7 px): changes stay near
+        # the image's centre.
+        changed = np.abs(a.astype(int) - b) > 0
+        ys, xs = np.nonzero(changed)
+        assert xs.size == 0 or (xs.min() > 40 and xs.max() < 120 and ys.min() > 20)
+    moved = [np.abs(a.astype(int) - b).sum() > 0 for a, b in zip(still, wobbly, strict=True)]
+    assert sum(moved) >= 10
+    corners = [np.abs(a[:20, :20].astype(int) - c[:20, :20]).sum() for a, c in
+               zip(still, shaken, strict=True)]
+    assert sum(c > 0 for c in corners) >= 10  # camera shake moves the background too
+    assert frames_of("ttc-looming", object_shake=0.0, **kwargs)[5].tobytes() == \
+        still[5].tobytes()
+
+
 def centroid_x(frame: np.ndarray) -> float:
     cov = (200.0 - frame.astype(float)) / 200.0
     return float((cov.sum(axis=0) * np.arange(frame.shape[1])).sum() / cov.sum())

@@ -97,6 +97,16 @@ class Jitter:
 
 
 @dataclass(frozen=True)
+class ObjectJitter:
+    """The object's own jitter (held in a hand, bouncing): its image position moves by an
+    AR(1) random offset over a still background."""
+
+    object_shake: float = param(0.0, "the object's own jitter: std of its image position's "
+                                "offset, fraction of side (correlation shake_corr)", lo=0,
+                                hi=0.2)
+
+
+@dataclass(frozen=True)
 class Object(Textured):
     """A flat disc or square over a textured background."""
 
@@ -109,8 +119,8 @@ class Object(Textured):
 
 
 @dataclass(frozen=True)
-class Shown(Jitter, Object):
-    """An object seen by a hand-held camera."""
+class Shown(Jitter, ObjectJitter, Object):
+    """An object seen by a hand-held camera, itself jittering or not."""
 
 
 @dataclass(frozen=True)
@@ -124,7 +134,12 @@ def _object_frames(p: Shown, clip: Clip, rng: np.random.Generator,
     bg = textured_background(p, clip, rng)
     xx, yy = grid(clip.width, clip.height)
     shakes = shake_shifts(rng, p.shake * clip.side, p.shake_corr)
+    # Drawn only when asked for, so clips without object jitter keep their random stream.
+    wobbles = shake_shifts(rng, p.object_shake * clip.side, p.shake_corr)
     for x, y, r in track:
+        if p.object_shake > 0:
+            dx, dy = next(wobbles)
+            x, y = x + dx, y + dy
         if r is None:
             image = np.full_like(bg, p.object_level)
         else:
