@@ -87,7 +87,7 @@ def test_blocks_of_a_long_chunk_and_mixing_with_step(monkeypatch: pytest.MonkeyP
     frames = _frames()
     params = _params("float32", "8bit", 0.5)
     want = _one_by_one(LgmdModel(params), frames)
-    # Room for 3 frames' stacks: the chunk of 16 steps as blocks of 3, 3, 3, 3, 3, 1.
+    # Room for 3 frames' stacks: the chunk of 16 steps as blocks of 2, 3, 3, 2, 3, 3.
     monkeypatch.setattr(lgmd, "_BLOCK_BYTES", 3 * (SIDE + 2) * SIDE * 9)
     _assert_same(_in_chunks(LgmdModel(params), frames), want)
     # step and step_chunk share the model's state: they may follow each other.

@@ -12,6 +12,7 @@ Reading of the equations and measured behaviour: ``docs/lgmd.md``.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable
 
 import cv2
@@ -34,7 +35,7 @@ _SCALE_FLOOR = 1e-30
 _DEPTH = {np.dtype(np.float64): cv2.CV_64F, np.dtype(np.float32): cv2.CV_32F}
 # step_chunk's stacks hold at most this many bytes: a chunk steps in blocks of frames whose
 # layers stay in the core's 2 MiB L2 cache. At 128x128 (150 kB a frame in float32) a chunk
-# of 16 frames steps as 6 + 5 + 5: ~0.8x the cost of stepping frame by frame, against ~1.0x
+# of 16 frames steps as 5 + 5 + 6: ~0.8x the cost of stepping frame by frame, against ~1.0x
 # for all 16 at once, whose 2.4 MB of layers spill (docs/performance.md, round 8).
 _BLOCK_BYTES = 1 << 20
 
@@ -347,9 +348,10 @@ class LgmdModel:
         item = self._dtype.itemsize
         lum_item = 1 if self._from_levels(frames) else item
         most = max(1, _BLOCK_BYTES // ((h + 2) * w * (lum_item + 2 * item)))
-        # Blocks of even length: 16 frames as 6 + 5 + 5, not 7 + 7 + 2.
-        block = -(-len(frames) // -(-len(frames) // most))
-        records = [self._step_block(frames[i:i + block]) for i in range(0, len(frames), block)]
+        # Blocks whose lengths differ by one at most: 16 frames as 5 + 5 + 6, not 7 + 7 + 2.
+        blocks = -(-len(frames) // most)
+        edges = [len(frames) * i // blocks for i in range(blocks + 1)]
+        records = [self._step_block(frames[a:b]) for a, b in itertools.pairwise(edges)]
         if len(records) == 1:
             return records[0]
         return {key: np.concatenate([r[key] for r in records]) for key in records[0]}
