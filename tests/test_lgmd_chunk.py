@@ -14,8 +14,10 @@ from helpers import ground_approach_frames
 from afvnn_cli import pipeline
 from afvnn_cli.cli.main import cli
 from afvnn_cli.models import lgmd
+from afvnn_cli.models.afvnn import AFVNNModel
 from afvnn_cli.models.lgmd import LgmdModel
 from afvnn_cli.models.lgmd_params import LgmdParams
+from afvnn_cli.params import Params
 from afvnn_cli.pipeline import frames_from_arrays, run_frames_multi, run_live
 from afvnn_cli.writers.base import RunInfo
 from benchmarks.camera import paced
@@ -141,7 +143,7 @@ def _forbid(model: LgmdModel, method: str) -> LgmdModel:
     return model
 
 
-def _info(model: LgmdModel, n: int | None) -> RunInfo:
+def _info(model: Any, n: int | None) -> RunInfo:
     return RunInfo("mem", 25.0, SIDE, SIDE, n, model.name, {},
                    ("frame", "time_s", *model.columns), model.debug_columns)
 
@@ -184,3 +186,25 @@ def test_detect_csv_is_that_of_frame_by_frame_stepping(tmp_path: Path,
     assert detect("frames") == chunked
     lgmd_rows = chunked[1].decode().splitlines()
     assert len(lgmd_rows) == sum(calls) + 1 and any(r.endswith(",1") for r in lgmd_rows[1:])
+
+
+def test_a_ctrl_c_inside_step_chunk_keeps_the_frames_every_model_stepped() -> None:
+    """A second Ctrl-C (the first waits for the chunk's end) landing in LGMD's step_chunk."""
+    frames = list(_frames(3 * pipeline.CHUNK_FRAMES))
+    afvnn = AFVNNModel(Params(width=SIDE, height=SIDE))
+    model = LgmdModel(_params("float32", "8bit", 0.0))
+    step_chunk, calls = model.step_chunk, [0]
+
+    def interrupted(chunk: np.ndarray) -> dict[str, np.ndarray]:
+        calls[0] += 1
+        if calls[0] == 2:
+            raise KeyboardInterrupt
+        return step_chunk(chunk)
+
+    model.step_chunk = interrupted  # type: ignore[method-assign]
+    results = run_frames_multi(frames_from_arrays(frames, 25.0),
+                               [_info(afvnn, len(frames)), _info(model, len(frames))],
+                               [afvnn, model], [[], []])
+    assert all(r.interrupted and r.partial for r in results)
+    # AFVNN stepped the second chunk, LGMD did not: both tables end with the first chunk.
+    assert [len(r.rows) for r in results] == [pipeline.CHUNK_FRAMES] * 2
