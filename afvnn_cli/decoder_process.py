@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import contextlib
 import fcntl
-import gc
 import os
 import select
 import signal
@@ -33,7 +32,7 @@ from collections.abc import Callable, Generator, Iterator
 import numpy as np
 
 from afvnn_cli.errors import VideoError, VideoTruncatedError
-from afvnn_cli.processes import die_with_parent, start_method
+from afvnn_cli.processes import detach_child, read_into, start_method, write_all
 from afvnn_cli.video import Frame, VideoSource
 
 #: Message kinds on the pipe: a batch of frames, the video's end, a video error.
@@ -194,12 +193,12 @@ class _Child:
     def _read(self, index: int) -> None:
         """Read one message; keep its frames from ``index`` on."""
         header = bytearray(_HEADER.size)
-        if _read_into(self.fd, header) < len(header):
+        if read_into(self.fd, header) < len(header):
             self.failed = True
             return
         kind, size = _HEADER.unpack(header)
         payload = np.empty(size, np.uint8)
-        if _read_into(self.fd, payload) < size:
+        if read_into(self.fd, payload) < size:
             self.failed = True
         elif kind == _FRAMES:
             batch = payload.reshape(-1, *self.shape)
@@ -222,34 +221,11 @@ class _Child:
             os.waitpid(self.pid, 0)
 
 
-def _read_into(fd: int, buffer: bytearray | np.ndarray) -> int:
-    """Fill ``buffer`` from ``fd``; the bytes read, fewer at the end of the pipe."""
-    view = memoryview(buffer).cast("B")
-    done = 0
-    while done < len(view):
-        got = os.readv(fd, [view[done:]])
-        if got == 0:
-            break
-        done += got
-    return done
-
-
 def _serve(write: int, parent: int, open_video: Callable[[], VideoSource]) -> None:
     """The child: decode, send, exit. Never returns into the parent's code."""
     code = 1
     try:
-        # Ctrl-C is the parent's to handle: it closes the pipe, and the child goes.
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-        # No collection of the parent's garbage here: its finalizers are the parent's.
-        gc.disable()
-        die_with_parent(parent)
-        # Nothing of the parent's stays open here but the pipe: not its terminal, nor
-        # an output a reader waits to see closed.
-        null = os.open(os.devnull, os.O_RDWR)
-        for fd in (0, 1, 2):
-            os.dup2(null, fd)
-        os.closerange(3, write)
-        os.closerange(write + 1, os.sysconf("SC_OPEN_MAX"))
+        detach_child(parent, write)
         video = open_video()
         _send_frames(write, video)
         code = 0
@@ -266,7 +242,7 @@ def _send_frames(write: int, video: VideoSource) -> None:
 
     def flush() -> None:
         nonlocal count
-        _write_all(write, _HEADER.pack(_FRAMES, count * width * height), batch[:count])
+        write_all(write, _HEADER.pack(_FRAMES, count * width * height), batch[:count])
         count = 0
 
     try:
@@ -278,18 +254,7 @@ def _send_frames(write: int, video: VideoSource) -> None:
     except (VideoError, VideoTruncatedError) as exc:
         flush()
         message = f"{type(exc).__name__}\n{exc}".encode()
-        _write_all(write, _HEADER.pack(_ERROR, len(message)) + message)
+        write_all(write, _HEADER.pack(_ERROR, len(message)) + message)
         return
     flush()
-    _write_all(write, _HEADER.pack(_END, 0))
-
-
-def _write_all(fd: int, *parts: bytes | np.ndarray) -> None:
-    views = [memoryview(p).cast("B") for p in parts]
-    while views:
-        done = os.writev(fd, views)
-        while views and done >= len(views[0]):
-            done -= len(views[0])
-            views.pop(0)
-        if views and done:
-            views[0] = views[0][done:]
+    write_all(write, _HEADER.pack(_END, 0))

@@ -7,6 +7,7 @@ LGMD baseline side by side.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
 import time
@@ -16,7 +17,7 @@ from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 
-from afvnn_cli import decoder_process
+from afvnn_cli import decoder_process, lane_process, processes
 from afvnn_cli.errors import OutputError, ParamError, VideoError, VideoTruncatedError
 from afvnn_cli.frames_in import ARRAY_SOURCE, first_image, frame_stack, is_in_memory
 from afvnn_cli.frames_in import frames as in_memory_frames
@@ -152,6 +153,7 @@ def run_frames_multi(
     sinks_per_model: Sequence[Sequence[Sink]],
     progress: Progress | None = None,
     feed: LiveFeed | None = None,
+    model_process: bool = False,
 ) -> list[RunResult]:
     """Drive every model with the same ``frames``; model ``i`` feeds ``sinks_per_model[i]``.
 
@@ -163,6 +165,10 @@ def run_frames_multi(
     video's length, and would make a short clip look slow. ``feed``, the live feed
     the frames come from, gives the counts of dropped and queued frames; the
     dropped count goes to the sinks as ``info.extra["dropped_frames"]``.
+    ``model_process``: the models after the first step in a forked child process
+    (:mod:`afvnn_cli.lane_process`) where the pass steps in chunks, and forking is
+    still safe; the caller has checked that a core is free. The parent's objects
+    of those models then stay as they were.
     """
     keys = [(*info.columns, *info.debug_columns) for info in infos]
     # One tuple per frame, in ``keys`` order; the table is built once at the end.
@@ -183,15 +189,24 @@ def run_frames_multi(
         chunk = 1 if feed is not None or reads_model else CHUNK_FRAMES
         lanes = [_Lane(model, ks, store, mine, chunk > 1)
                  for model, ks, store, mine in zip(models, keys, stores, opened, strict=True)]
+        child = None
         try:
+            if (model_process and chunk > 1 and len(models) > 1
+                    and processes.start_method() == "fork"):
+                with contextlib.suppress(OSError):  # no process to be had: all step here
+                    child = lane_process.LaneChild(models[1:], [k[2:] for k in keys[1:]],
+                                                   chunked=True)
             # A Ctrl-C waits for the end of a chunk: every model has stepped it, every
             # sink has written it.
             for batch in between_frames(_chunks(frames, chunk)):
-                _step_chunk(lanes, batch, progress, infos[0].frame_count)
+                _step_chunk(lanes, batch, progress, infos[0].frame_count, child)
         except KeyboardInterrupt:
             interrupted = True
-        except VideoTruncatedError as exc:
+        except (VideoTruncatedError, lane_process.ModelProcessError) as exc:
             error = str(exc)
+        finally:
+            if child is not None:
+                child.close()
         seconds = time.perf_counter() - start
         partial = interrupted or error is not None
         dropped, queued = (feed.dropped, feed.queued) if feed is not None else (0, 0)
@@ -270,28 +285,36 @@ def _chunks(frames: Iterable[Frame], size: int) -> Iterator[list[Frame]]:
 
 
 def _step_chunk(lanes: Sequence[_Lane], frames: list[Frame], progress: Progress | None,
-                total: int | None) -> None:
+                total: int | None, child: lane_process.LaneChild | None = None) -> None:
     """Step each model over ``frames`` in turn, then store and write their rows.
 
-    A second Ctrl-C meanwhile (the first waits for the chunk's end) keeps the frames
-    that every model has stepped, so that all tables end at the same frame.
+    With a ``child`` every model but the first steps there, while the first steps
+    here. A second Ctrl-C meanwhile (the first waits for the chunk's end) keeps the
+    frames that every model has stepped, so that all tables end at the same frame.
     """
     rows: list[list[tuple[Any, ...]]] = [[] for _ in lanes]
+    indices = [frame.index for frame in frames]
+    times = [frame.time_s for frame in frames]
+    stack = np.stack([frame.gray for frame in frames]) \
+        if child is not None or any(lane.step_chunk is not None for lane in lanes) else None
     try:
-        for lane, mine in zip(lanes, rows, strict=True):
+        if child is not None:
+            child.send(stack)
+        for lane, mine in zip(lanes[:1] if child is not None else lanes, rows, strict=False):
             outputs = lane.keys[2:]
             if lane.step_chunk is not None:
                 # (T,) arrays -> Python scalars, a column at a time; the rows only once the
                 # model has stepped the whole chunk.
-                out = lane.step_chunk(np.stack([frame.gray for frame in frames]))
-                mine.extend(zip([frame.index for frame in frames],
-                                [frame.time_s for frame in frames],
-                                *[out[k].tolist() for k in outputs], strict=True))
+                mine.extend(zip(indices, times, *lane_process.step_columns(
+                    lane.model, outputs, stack, chunked=True), strict=True))
                 continue
             for frame in frames:
                 out = lane.model.step(frame.gray[None])
                 # (1,) arrays -> Python scalars; the record dict only when a sink reads it.
                 mine.append((frame.index, frame.time_s, *[out[k].item() for k in outputs]))
+        if child is not None:
+            for mine, columns in zip(rows[1:], child.receive(), strict=True):
+                mine.extend(zip(indices, times, *columns, strict=True))
     finally:
         done = min(map(len, rows), default=0)
         for lane, mine in zip(lanes, rows, strict=True):
@@ -381,6 +404,7 @@ def run_models(
     decode_threads: int | None = None,
     decode_ahead: bool = True,
     topic: str | None = None,
+    model_process: bool = True,
 ) -> list[RunResult]:
     """Run several models over ONE decode of ``source``; one result per model, in order.
 
@@ -399,6 +423,12 @@ def run_models(
     running one thread, no sink showing the input in colour); else the caller's
     thread does. A camera or a stream runs as :func:`run_live`.
 
+    With ``decode_ahead`` and ``model_process`` (the caller has two cores), the
+    second and further models step in a forked child process, beside the first
+    (:mod:`afvnn_cli.lane_process`; a file of small frames, Linux, one thread
+    here, a core free at the start, no sink reading a model's state); the frames
+    then decode here, not in a decoder process.
+
     Raises
     ------
     ParamError
@@ -410,13 +440,18 @@ def run_models(
     colour = wants_source(sinks_per_model)
     size = frame_size(models)
     video = VideoSource(source, size, decode_threads, colour)
+    small = (decode_ahead and not video.is_live and video.input_width * video.input_height
+             <= _DECODE_INLINE_AREA * size[0] * size[1])
+    # The other models in a forked child, which then decodes nothing: three processes
+    # on two cores cost more than decoding here (docs/performance.md, round 9).
+    model_process = model_process and small and len(models) > 1 and lane_process.available()
     in_child = False
-    if (decode_ahead and not video.is_live and video.input_width * video.input_height
-            <= _DECODE_INLINE_AREA * size[0] * size[1]):
+    if small:
         decode_ahead = False
         # Decoded in a forked child, whose decoding leaves this core's caches to the
         # models (docs/performance.md, round 7); colour frames are not sent over.
-        in_child = not colour and decoder_process.available(video.source)
+        in_child = (not colour and not model_process
+                    and decoder_process.available(video.source))
         if decode_threads is None:
             # FFmpeg's threads are fixed when it opens the file: open it again (~1 ms).
             video.close()
@@ -445,7 +480,8 @@ def run_models(
     try:
         # Peek the first frame so that an empty video fails before any output is opened.
         first = next(it)
-        return run_frames_multi(_chain(first, it), infos, models, sinks_per_model, progress)
+        return run_frames_multi(_chain(first, it), infos, models, sinks_per_model, progress,
+                                model_process=model_process)
     finally:
         it.close()
         if images is not None:

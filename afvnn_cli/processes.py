@@ -1,18 +1,24 @@
 """Child processes that must not outlive this one, and when forking one is safe.
 
 Shared by the batch's process pool (:mod:`afvnn_cli.executors`), the tuner's
-evaluator and the decoder process (:mod:`afvnn_cli.decoder_process`).
+evaluator, the decoder process (:mod:`afvnn_cli.decoder_process`) and the models'
+process (:mod:`afvnn_cli.lane_process`).
 """
 
 from __future__ import annotations
 
 import contextlib
 import ctypes
+import gc
 import os
 import signal
 import sys
 import threading
 import time
+from typing import Any
+
+#: Anything with the buffer protocol (bytes, bytearray, a contiguous NumPy array).
+Buffer = Any
 
 #: ``prctl`` option: the signal a Linux process gets when its parent dies.
 _PR_SET_PDEATHSIG = 1
@@ -39,6 +45,28 @@ def die_with_parent(parent: int | None = None) -> None:
                      name="afvnn-parent-watch").start()
 
 
+def detach_child(parent: int, *keep: int) -> None:
+    """Make a freshly forked child (of ``parent``) a quiet helper that owns only ``keep``.
+
+    Ctrl-C is the parent's to handle (the child goes when the parent closes its
+    pipe or kills it); the child dies with its parent; ``gc`` is off (the parent's
+    garbage has the parent's finalizers); and nothing of the parent's stays open
+    but the descriptors ``keep``: not its terminal, nor an output a reader waits
+    to see closed.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    gc.disable()
+    die_with_parent(parent)
+    null = os.open(os.devnull, os.O_RDWR)
+    for fd in (0, 1, 2):
+        os.dup2(null, fd)
+    low = 3
+    for fd in sorted(keep):
+        os.closerange(low, fd)
+        low = fd + 1
+    os.closerange(low, os.sysconf("SC_OPEN_MAX"))
+
+
 def _watch_parent(parent: int) -> None:
     while os.getppid() == parent:
         time.sleep(0.5)
@@ -57,3 +85,27 @@ def start_method() -> str:
     if sys.platform.startswith("linux") and threading.active_count() == 1:
         return "fork"
     return "spawn"
+
+
+def read_into(fd: int, buffer: Buffer) -> int:
+    """Fill ``buffer`` from ``fd``; the bytes read, fewer at the end of the pipe."""
+    view = memoryview(buffer).cast("B")
+    done = 0
+    while done < len(view):
+        got = os.readv(fd, [view[done:]])
+        if got == 0:
+            break
+        done += got
+    return done
+
+
+def write_all(fd: int, *parts: Buffer) -> None:
+    """Write every byte of ``parts`` to ``fd``, in as few system calls as it takes."""
+    views = [memoryview(p).cast("B") for p in parts]
+    while views:
+        done = os.writev(fd, views)
+        while views and done >= len(views[0]):
+            done -= len(views[0])
+            views.pop(0)
+        if views and done:
+            views[0] = views[0][done:]

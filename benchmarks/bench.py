@@ -19,8 +19,8 @@ so that load from other processes hits them alike):
 7. ``afvnn detect`` in-process on a 3,000-frame 128x128 video (no output, CSV, MCAP)
    against the core alone on its frames;
 8. ``afvnn,lgmd`` against ``afvnn``: cores (frame by frame, in chunks, LGMD's chunks in
-   one ``step_chunk`` call), and runs on the 128x128 and 640x480 videos; LGMD's
-   ``step_chunk`` against its ``step``;
+   one ``step_chunk`` call), and runs on the 128x128 (LGMD in a child process, and in
+   this one) and 640x480 videos; LGMD's ``step_chunk`` against its ``step``;
 9. a live camera (a thread delivering 640x480 frames at 30 fps): delivery -> decision
    latency p50 / p99 / max, frames dropped and queued, for afvnn and afvnn,lgmd;
 10. one AFVNN evaluation of the real clips from the frame cache, in CPU time.
@@ -47,6 +47,7 @@ from typing import Any
 import cv2
 import numpy as np
 
+from afvnn_cli import lane_process
 from afvnn_cli.batch import find_videos
 from afvnn_cli.decoder_process import core_free
 from afvnn_cli.evaluation.metrics import score_video
@@ -138,7 +139,12 @@ def two_models(frames: list[np.ndarray], small: Path, big: Path, repeats: int
     """``afvnn,lgmd`` against ``afvnn``: the cores on frames in memory, and whole runs.
 
     A run is ``run_models`` with a CSV sink per model, as ``afvnn detect --csv``
-    does, on the 3,000-frame 128x128 video and on the 640x480 one.
+    does, on the 3,000-frame 128x128 video and on the 640x480 one. On the 128x128
+    one LGMD steps in a child process where a core is free at the run's start
+    (:mod:`afvnn_cli.lane_process`); "models here" is the same run with
+    ``model_process=False``, both models in this process (rounds 6-8), and "child
+    forced" forks the child whether a core is free or not. ``lane process`` is the
+    share of the runs as built that used the child.
     """
     stacks = [f[None] for f in frames]
     stream = np.stack(frames)
@@ -159,10 +165,23 @@ def two_models(frames: list[np.ndarray], small: Path, big: Path, repeats: int
                         model.step(stack)
         return go
 
-    def whole(video: Path, names: tuple[str, ...]) -> Callable[[], None]:
+    forked: list[bool] = []
+
+    def whole(video: Path, names: tuple[str, ...], model_process: bool = True,
+              forced: bool = False) -> Callable[[], None]:
         def go() -> None:
-            run_models(video, [make_model(n) for n in names],
-                       [[CSVWriter(video.with_suffix(f".{n}.csv"))] for n in names])
+            children = lane_process.LaneChild.forked
+            free = lane_process.core_free
+            if forced:
+                lane_process.core_free = lambda: True
+            try:
+                run_models(video, [make_model(n) for n in names],
+                           [[CSVWriter(video.with_suffix(f".{n}.csv"))] for n in names],
+                           model_process=model_process)
+            finally:
+                lane_process.core_free = free
+            if model_process and not forced and len(names) > 1 and video == small:
+                forked.append(lane_process.LaneChild.forked > children)
         return go
 
     one, two = ("afvnn",), ("afvnn", "lgmd")
@@ -172,6 +191,8 @@ def two_models(frames: list[np.ndarray], small: Path, big: Path, repeats: int
                      "core lgmd": core(("lgmd",)),
                      "core lgmd at once": core(("lgmd",), CHUNK_FRAMES, True),
                      "128 afvnn": whole(small, one), "128 afvnn,lgmd": whole(small, two),
+                     "128 afvnn,lgmd, models here": whole(small, two, model_process=False),
+                     "128 afvnn,lgmd, child forced": whole(small, two, forced=True),
                      "640 afvnn": whole(big, one), "640 afvnn,lgmd": whole(big, two)}, repeats)
     return {"core": t["core afvnn,lgmd"] / t["core afvnn"],
             "core_chunked": t["core afvnn,lgmd chunked"] / t["core afvnn"],
@@ -180,6 +201,9 @@ def two_models(frames: list[np.ndarray], small: Path, big: Path, repeats: int
             "lgmd_us": t["core lgmd"] / len(frames) * 1e6,
             "afvnn_us": t["core afvnn"] / len(frames) * 1e6,
             "run_128": t["128 afvnn,lgmd"] / t["128 afvnn"],
+            "run_128_here": t["128 afvnn,lgmd, models here"] / t["128 afvnn"],
+            "run_128_forced": t["128 afvnn,lgmd, child forced"] / t["128 afvnn"],
+            "lane_process": sum(forked) / max(1, len(forked)),
             "run_640": t["640 afvnn,lgmd"] / t["640 afvnn"]}
 
 
@@ -524,7 +548,10 @@ def markdown(res: dict[str, Any]) -> str:
         rows += [
             f"| `afvnn,lgmd` / `afvnn`: cores, run on 128x128, run on 640x480 | "
             f"{two['core']:.2f}x (in chunks {two['core_chunked']:.2f}x, LGMD's chunks at once "
-            f"{two['core_at_once']:.2f}x), **{two['run_128']:.2f}x**, **{two['run_640']:.2f}x** |",
+            f"{two['core_at_once']:.2f}x), **{two['run_128']:.2f}x** (LGMD in a child process at "
+            f"{two['lane_process']:.0%} of the runs; both models in this process "
+            f"{two['run_128_here']:.2f}x, the child forced {two['run_128_forced']:.2f}x), "
+            f"**{two['run_640']:.2f}x** |",
             f"| LGMD core: a chunk at once (`step_chunk`) / frame by frame; AFVNN, LGMD a frame | "
             f"**{two['lgmd_at_once']:.2f}x**; {two['afvnn_us']:.0f} us, {two['lgmd_us']:.0f} us |"]
     rows += [
