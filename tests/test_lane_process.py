@@ -1,0 +1,258 @@
+"""The second and further models of a file pass step in a forked child (afvnn_cli.lane_process)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from helpers import write_video
+
+from afvnn_cli import lane_process, processes
+from afvnn_cli.cli.main import cli
+from afvnn_cli.models.afvnn import AFVNNModel
+from afvnn_cli.models.lgmd import LgmdModel
+from afvnn_cli.models.lgmd_params import LgmdParams
+from afvnn_cli.params import Params
+from afvnn_cli.pipeline import CHUNK_FRAMES, run_in_memory, run_live, run_models
+from afvnn_cli.writers.base import RunInfo
+from afvnn_cli.writers.csv_writer import CSVWriter
+from benchmarks.camera import paced
+
+pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"),
+                                reason="the models' process is forked on Linux only")
+SIDE = 32
+FRAMES = 2 * CHUNK_FRAMES + 5  # two whole chunks and a short one
+
+
+def _all_children() -> set[int]:
+    pid = os.getpid()
+    return {int(c) for c in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()}
+
+
+@pytest.fixture(autouse=True)
+def forkable(monkeypatch: pytest.MonkeyPatch) -> list[int]:
+    """Fork allowed and a core free, whatever other tests and processes do; the pids forked."""
+    monkeypatch.setattr(processes, "start_method", lambda: "fork")
+    monkeypatch.setattr(lane_process, "start_method", lambda: "fork")
+    monkeypatch.setattr(lane_process, "core_free", lambda: True)
+    pids: list[int] = []
+    init = lane_process.LaneChild.__init__
+
+    def spy(self: lane_process.LaneChild, *args: Any, **kwargs: Any) -> None:
+        init(self, *args, **kwargs)
+        pids.append(self.pid)
+
+    monkeypatch.setattr(lane_process.LaneChild, "__init__", spy)
+    others = _all_children()
+    yield pids
+    assert _all_children() - others == set()  # no child left, not even a zombie
+
+
+def _gone(pid: int, within: float = 5.0) -> bool:
+    deadline = time.monotonic() + within
+    while time.monotonic() < deadline:
+        if not Path(f"/proc/{pid}").exists():
+            return True
+        time.sleep(0.02)
+    return False
+
+
+def _images(n: int) -> list[np.ndarray]:
+    """A bright square drifting and growing over texture: every output moves."""
+    rng = np.random.default_rng(7)
+    base = rng.integers(0, 120, (SIDE, SIDE), dtype=np.uint8)
+    out = []
+    for i in range(n):
+        image = base.copy()
+        r, c = 2 + i // 5, 8 + i % 9
+        image[max(0, c - r):c + r, max(0, 12 - r):12 + r] = 230
+        out.append(image)
+    return out
+
+
+@pytest.fixture
+def clip(tmp_path: Path) -> Path:
+    return write_video(tmp_path / "clip.avi", _images(FRAMES))
+
+
+def _models() -> list[Any]:
+    return [AFVNNModel(Params(width=SIDE, height=SIDE)),
+            LgmdModel(LgmdParams(width=SIDE, height=SIDE))]
+
+
+class _Log:
+    """A sink keeping its records; ``at`` (frame, action) runs an action at that frame."""
+
+    def __init__(self, reads_model: bool = False, at: tuple[int, Any] | None = None) -> None:
+        self.reads_model, self.at = reads_model, at
+        self.records: list[dict[str, Any]] = []
+        self.partial: bool | None = None
+
+    def open(self, info: RunInfo) -> None: ...
+
+    def write(self, record: dict[str, Any], frame: Any = None) -> None:
+        if self.at is not None and record["frame"] == self.at[0]:
+            self.at[1]()
+        self.records.append(dict(record))
+
+    def close(self, partial: bool = False) -> None:
+        self.partial = partial
+
+    def abort(self) -> None: ...
+
+
+def test_the_childs_rows_are_those_stepped_here(clip: Path, tmp_path: Path,
+                                                forkable: list[int]) -> None:
+    def run(model_process: bool, tag: str) -> tuple[list[Any], list[_Log], list[bytes]]:
+        csvs = [tmp_path / f"{tag}.{n}.csv" for n in ("afvnn", "lgmd")]
+        logs = [_Log(), _Log()]
+        results = run_models(clip, _models(), [[CSVWriter(c), log] for c, log in
+                                               zip(csvs, logs, strict=True)],
+                             model_process=model_process)
+        return results, logs, [c.read_bytes() for c in csvs]
+
+    here, here_logs, here_csv = run(False, "here")
+    assert forkable == []
+    there, there_logs, there_csv = run(True, "there")
+    assert len(forkable) == 1 and _gone(forkable[0])
+    assert there_csv == here_csv
+    for a, b in zip(there, here, strict=True):
+        assert a.rows == b.rows and len(a.rows) == FRAMES and not a.partial
+        # The same Python types too: an int column stays int (the CSV writes 1, not 1.0).
+        assert [type(v) for v in a.rows[-1]] == [type(v) for v in b.rows[-1]]
+    for a, b in zip(there_logs, here_logs, strict=True):
+        assert a.records == b.records
+    lgmd = there[1]
+    assert "K" in lgmd.columns  # the debug columns came over
+    assert np.ptp([row[lgmd.columns.index("membrane_potential")] for row in lgmd.rows]) > 0
+
+
+def test_the_cli_gives_the_same_files_with_and_without_the_child(
+        clip: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+        forkable: list[int]) -> None:
+    def detect(tag: str) -> list[bytes]:
+        out = tmp_path / f"{tag}.csv"
+        res = CliRunner().invoke(cli, ["detect", str(clip), "--model", "afvnn,lgmd",
+                                       "--csv", str(out), "-q"], prog_name="afvnn")
+        assert res.exit_code == 0, res.output
+        return [(tmp_path / f"{tag}.{n}.csv").read_bytes() for n in ("afvnn", "lgmd")]
+
+    there = detect("there")
+    assert len(forkable) == 1
+    monkeypatch.setattr(lane_process, "core_free", lambda: False)
+    here = detect("here")
+    assert len(forkable) == 1 and here == there
+
+
+def test_no_child_where_it_cannot_pay_or_is_not_safe(clip: Path, forkable: list[int],
+                                                     monkeypatch: pytest.MonkeyPatch) -> None:
+    run_models(clip, _models()[:1])  # one model
+    run_models(clip, _models(), [[_Log(reads_model=True)], [_Log()]])  # --mcap-layers
+    run_models(clip, _models(), decode_ahead=False)  # a batch worker: one core
+    run_in_memory(np.stack(_images(FRAMES)), _models())
+    run_live(paced(_images(CHUNK_FRAMES + 3), 200.0), _models(), fps=30.0)
+    assert forkable == []
+    monkeypatch.setattr(lane_process, "core_free", lambda: False)
+    run_models(clip, _models())
+    assert forkable == []
+    monkeypatch.setattr(lane_process, "core_free", lambda: True)
+    run_models(clip, _models())
+    assert len(forkable) == 1
+
+
+def test_a_killed_child_ends_the_run_in_one_line(clip: Path, tmp_path: Path,
+                                                 forkable: list[int]) -> None:
+    def kill_child() -> None:
+        os.kill(forkable[0], signal.SIGKILL)
+
+    logs = [_Log(at=(CHUNK_FRAMES + 2, kill_child)), _Log()]
+    results = run_models(clip, _models(), [[logs[0]], [logs[1]]])
+    assert _gone(forkable[0])
+    # Killed while the second chunk was written here: the third never came back.
+    for result, log in zip(results, logs, strict=True):
+        assert result.partial and not result.interrupted and log.partial is True
+        assert [row[0] for row in result.rows] == list(range(2 * CHUNK_FRAMES))
+        assert len(log.records) == 2 * CHUNK_FRAMES
+    assert results[0].error == (
+        "the process stepping lgmd stopped (killed by signal 9); outputs hold the frames "
+        "every model stepped before it")
+
+
+def test_detect_says_a_dead_childs_error_in_one_line(clip: Path, tmp_path: Path,
+                                                     monkeypatch: pytest.MonkeyPatch,
+                                                     forkable: list[int]) -> None:
+    parent, calls = os.getpid(), [0]
+    step_columns = lane_process.step_columns
+
+    def dies_on_the_second_chunk(*args: Any, **kwargs: Any) -> list[list[Any]]:
+        if os.getpid() != parent:
+            calls[0] += 1
+            if calls[0] == 2:
+                os._exit(3)
+        return step_columns(*args, **kwargs)
+
+    monkeypatch.setattr(lane_process, "step_columns", dies_on_the_second_chunk)
+    out = tmp_path / "run.csv"
+    res = CliRunner().invoke(cli, ["detect", str(clip), "--model", "afvnn,lgmd",
+                                   "--csv", str(out), "-q"], prog_name="afvnn")
+    assert res.exit_code == 1 and isinstance(res.exception, SystemExit)
+    assert res.stderr == ("afvnn: error: the process stepping lgmd stopped (exit status 3); "
+                          "outputs hold the frames every model stepped before it\n")
+    for name in ("afvnn", "lgmd"):  # the first chunk, in both
+        lines = (tmp_path / f"run.{name}.csv").read_text().splitlines()
+        assert len(lines) == 1 + CHUNK_FRAMES
+    assert len(forkable) == 1 and _gone(forkable[0])
+
+
+def test_ctrl_c_ends_every_table_at_the_same_frame(clip: Path, forkable: list[int]) -> None:
+    steps = [0]
+
+    class CtrlC(AFVNNModel):
+        def step(self, frames: np.ndarray) -> dict[str, np.ndarray]:
+            steps[0] += 1
+            if steps[0] == 4:
+                # While the child steps the same chunk; a terminal's Ctrl-C reaches the
+                # whole process group, and the child must ignore it.
+                os.kill(forkable[0], signal.SIGINT)
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(0.05)  # time for a child that did not ignore it to die
+            return super().step(frames)
+
+    logs = [_Log(), _Log()]
+    models = [CtrlC(Params(width=SIDE, height=SIDE)), _models()[1]]
+    results = run_models(clip, models, [[logs[0]], [logs[1]]])
+    for result, log in zip(results, logs, strict=True):
+        assert result.interrupted and result.error is None and log.partial is True
+        assert [row[0] for row in result.rows] == list(range(CHUNK_FRAMES))
+        assert [r["frame"] for r in log.records] == list(range(CHUNK_FRAMES))
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert _gone(forkable[0])
+
+
+def test_batch_gives_the_same_files_with_and_without_the_child(
+        clip: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+        forkable: list[int]) -> None:
+    labels = tmp_path / "labels.csv"
+    labels.write_text(f"video,start_frame,end_frame\n{clip.name},20,30\n")
+
+    def batch(tag: str) -> dict[str, bytes]:
+        out = tmp_path / tag
+        # One video with two cores: it runs in this process, decoding ahead.
+        res = CliRunner().invoke(cli, ["batch", str(clip.parent), "--labels", str(labels),
+                                       "--model", "afvnn,lgmd", "--jobs", "2",
+                                       "--out", str(out), "--csv", "-q"],
+                                 prog_name="afvnn")
+        assert res.exit_code == 0, res.output
+        return {p.name: p.read_bytes() for p in sorted(out.glob("*.csv"))}
+
+    there = batch("there")
+    assert len(forkable) == 1 and len(there) == 2
+    monkeypatch.setattr(lane_process, "core_free", lambda: False)
+    assert batch("here") == there and len(forkable) == 1
