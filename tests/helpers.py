@@ -90,6 +90,20 @@ def bar_frames(angle_deg: float, n: int = 40, size: int = 128, speed: float = 2.
     return frames
 
 
+def drifting_square(n: int, side: int = 32) -> list[np.ndarray]:
+    """A bright square drifting and growing over texture: every output moves."""
+    rng = np.random.default_rng(4)
+    base = rng.integers(0, 120, (side, side), dtype=np.uint8)
+    out = []
+    for i in range(n):
+        image = base.copy()
+        r = 2 + i // 6
+        c = 10 + i % 7
+        image[max(0, c - r):c + r, max(0, 14 - r):14 + r] = 230
+        out.append(image)
+    return out
+
+
 def run_model(frames: Sequence[np.ndarray], params=None) -> dict[str, np.ndarray]:
     """Feed frames one at a time to a fresh AFVNN model; columns stacked over frames."""
     from afvnn_cli.models.afvnn import AFVNNModel

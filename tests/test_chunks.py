@@ -6,6 +6,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from helpers import drifting_square
 
 from afvnn_cli import pipeline
 from afvnn_cli.models.afvnn import AFVNNModel
@@ -18,20 +19,6 @@ from benchmarks.camera import paced
 
 FPS = 30.0
 SIDE = 32
-
-
-def _images(n: int) -> list[np.ndarray]:
-    """A bright square drifting and growing over texture: every output moves."""
-    rng = np.random.default_rng(4)
-    base = rng.integers(0, 120, (SIDE, SIDE), dtype=np.uint8)
-    out = []
-    for i in range(n):
-        image = base.copy()
-        r = 2 + i // 6
-        c = 10 + i % 7
-        image[max(0, c - r):c + r, max(0, 14 - r):14 + r] = 230
-        out.append(image)
-    return out
 
 
 class _Log:
@@ -85,7 +72,7 @@ def _run(n: int, reads_model: bool = False, chunk: int | None = None,
     infos = [RunInfo("mem", FPS, SIDE, SIDE, n, m.name, {}, ("frame", "time_s", *m.columns),
                      getattr(m, "debug_columns", ())) for m in models]
     sinks = [_Log(events, "afvnn", reads_model), _Log(events, "lgmd")]
-    results = run_frames_multi(frames_from_arrays(_images(n), FPS), infos, models,
+    results = run_frames_multi(frames_from_arrays(drifting_square(n), FPS), infos, models,
                                [[sinks[0]], [sinks[1]]])
     return results, sinks, events
 
@@ -119,7 +106,8 @@ def test_a_live_feed_steps_and_writes_frame_by_frame() -> None:
     events: list[tuple[str, int]] = []
     model = _logged(AFVNNModel(Params(width=SIDE, height=SIDE)), events, "afvnn")
     sink = _Log(events, "afvnn")
-    (result,) = run_live(paced(_images(CHUNK_FRAMES + 3), 100.0), [model], [[sink]], fps=FPS)
+    images = drifting_square(CHUNK_FRAMES + 3)
+    (result,) = run_live(paced(images, 100.0), [model], [[sink]], fps=FPS)
     assert len(result.rows) == CHUNK_FRAMES + 3 and result.dropped == 0
     assert events[:4] == [("step afvnn", 0), ("write afvnn", 0), ("step afvnn", 1),
                           ("write afvnn", 1)]

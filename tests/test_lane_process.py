@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from helpers import write_video
+from helpers import drifting_square, write_video
 
 from afvnn_cli import lane_process, processes
 from afvnn_cli.cli.main import cli
@@ -64,22 +64,9 @@ def _gone(pid: int, within: float = 5.0) -> bool:
     return False
 
 
-def _images(n: int) -> list[np.ndarray]:
-    """A bright square drifting and growing over texture: every output moves."""
-    rng = np.random.default_rng(7)
-    base = rng.integers(0, 120, (SIDE, SIDE), dtype=np.uint8)
-    out = []
-    for i in range(n):
-        image = base.copy()
-        r, c = 2 + i // 5, 8 + i % 9
-        image[max(0, c - r):c + r, max(0, 12 - r):12 + r] = 230
-        out.append(image)
-    return out
-
-
 @pytest.fixture
 def clip(tmp_path: Path) -> Path:
-    return write_video(tmp_path / "clip.avi", _images(FRAMES))
+    return write_video(tmp_path / "clip.avi", drifting_square(FRAMES))
 
 
 def _models() -> list[Any]:
@@ -156,8 +143,8 @@ def test_no_child_where_it_cannot_pay_or_is_not_safe(clip: Path, forkable: list[
     run_models(clip, _models()[:1])  # one model
     run_models(clip, _models(), [[_Log(reads_model=True)], [_Log()]])  # --mcap-layers
     run_models(clip, _models(), decode_ahead=False)  # a batch worker: one core
-    run_in_memory(np.stack(_images(FRAMES)), _models())
-    run_live(paced(_images(CHUNK_FRAMES + 3), 200.0), _models(), fps=30.0)
+    run_in_memory(np.stack(drifting_square(FRAMES)), _models())
+    run_live(paced(drifting_square(CHUNK_FRAMES + 3), 200.0), _models(), fps=30.0)
     assert forkable == []
     monkeypatch.setattr(lane_process, "core_free", lambda: False)
     run_models(clip, _models())
