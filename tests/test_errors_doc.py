@@ -174,6 +174,7 @@ RUN_ELSEWHERE = {
     "Ctrl-C mid-video (`detect`)": "a signal mid-run",
     "Ctrl-C during `batch` (once or twice, with workers or `--jobs 1`)": "a signal mid-run",
     "SIGKILL of `batch`": "a signal mid-run",
+    "the process stepping the second model killed mid-run": "a child killed mid-run",
 }
 
 
