@@ -1,0 +1,151 @@
+"""How the shipped configurations hold up when the real clips are filmed differently.
+
+Each of the 24 real clips (``../shared/data/real-clips``, research use only: the copies
+go to OUTDIR, never into the repository) is re-encoded as mp4v, then changed one way at
+a time: half the resolution, contrast x 0.6, Gaussian noise of std 4 gray levels, and a
+lower frame rate (every n-th frame kept, n = round(fps / 15) or round(fps / 10): 30 fps
+becomes 15 or 10, 25 becomes 12.5, 20 becomes 20 or 10). Labels follow the frames. Each version is
+scored by ``afvnn batch --tolerance 10`` as docs/evaluation.md scores the originals:
+collisions hit (an alarm from 10 frames before the labelled region up to contact), how
+many >= 3 frames before contact, and negatives alarmed. About 3 min here:
+
+    python benchmarks/real_perturbations.py [--real DIR] [--out OUTDIR]
+                                            [--config "--params forward-camera" ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import shlex
+import subprocess
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+Change = Callable[[np.ndarray], np.ndarray]
+
+
+def _keep(frame: np.ndarray) -> np.ndarray:
+    return frame
+
+
+def _half(frame: np.ndarray) -> np.ndarray:
+    h, w = frame.shape[:2]
+    return cv2.resize(frame, (w // 4 * 2, h // 4 * 2), interpolation=cv2.INTER_AREA)
+
+
+def _contrast(frame: np.ndarray) -> np.ndarray:
+    mean = float(frame.mean())
+    return np.clip((frame.astype(np.float32) - mean) * 0.6 + mean, 0, 255).astype(np.uint8)
+
+
+def _noise(rng: np.random.Generator) -> Change:
+    def change(frame: np.ndarray) -> np.ndarray:
+        return np.clip(frame + rng.normal(0.0, 4.0, frame.shape), 0, 255).astype(np.uint8)
+    return change
+
+
+def _every(fps: float, target: float) -> int:
+    """Keep every n-th frame to come down to about ``target`` fps (at least every one)."""
+    return max(1, round(fps / target))
+
+
+def variants(seed: int) -> dict[str, tuple[Change, float | None]]:
+    """Name -> (frame change, target fps or None for the clip's own)."""
+    return {"re-encoded": (_keep, None), "half resolution": (_half, None),
+            "contrast x 0.6": (_contrast, None),
+            "noise std 4": (_noise(np.random.default_rng(seed)), None),
+            "~15 fps": (_keep, 15.0), "~10 fps": (_keep, 10.0)}
+
+
+def render(real: Path, out: Path, change: Change, target: float | None) -> None:
+    """The real clips changed by ``change`` (and thinned to ``target`` fps) into ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    with open(real / "labels.csv", newline="") as fh:
+        rows = list(csv.reader(fh))
+    header, body = rows[0], rows[1:]
+    start, end = header.index("start_frame"), header.index("end_frame")
+    labels = []
+    for row in body:
+        cap = cv2.VideoCapture(str(real / row[0]))
+        fps = cap.get(cv2.CAP_PROP_FPS)
+        every = 1 if target is None else _every(fps, target)
+        name = Path(row[0]).stem + ".mp4"
+        writer, index = None, 0
+        while True:
+            ok, frame = cap.read()
+            if not ok:
+                break
+            index += 1
+            if (index - 1) % every:
+                continue
+            frame = change(frame)
+            if writer is None:
+                writer = cv2.VideoWriter(str(out / name), cv2.VideoWriter_fourcc(*"mp4v"),
+                                         fps / every, (frame.shape[1], frame.shape[0]))
+            writer.write(frame)
+        cap.release()
+        if writer is not None:
+            writer.release()
+        row = [name, *row[1:]]
+        if row[start]:
+            row[start], row[end] = str(int(row[start]) // every), str(int(row[end]) // every)
+        labels.append(row)
+    with open(out / "labels.csv", "w", newline="") as fh:
+        csv.writer(fh).writerows([header, *labels])
+
+
+def score(folder: Path, config: str, report: Path) -> str:
+    subprocess.run([sys.executable, "-m", "afvnn_cli", "batch", str(folder), "--labels",
+                    str(folder / "labels.csv"), *shlex.split(config), "--tolerance", "10",
+                    "--quiet", "--json", str(report)], check=True, stdout=subprocess.DEVNULL)
+    hits = early = alarmed = positives = negatives = 0
+    for video in json.loads(report.read_text())["videos"]:
+        (model,) = video["models"].values()
+        metrics = model["metrics"]
+        if video["truth"]:
+            positives += 1
+            latency = metrics["regions"][0]["latency_frames"]
+            hits += latency is not None
+            early += latency is not None and latency >= 3
+        else:
+            negatives += 1
+            alarmed += bool(metrics["alarmed"])
+    return f"{hits}/{positives} ({early}) at {alarmed}/{negatives}"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--real", type=Path, default=HERE.parent.parent / "shared" / "data"
+                        / "real-clips")
+    parser.add_argument("--out", type=Path, default=Path("/tmp/afvnn-perturbations"))
+    parser.add_argument("--config", action="append",
+                        help="batch options of a configuration (repeatable; default: "
+                        "--params forward-camera, and --model lgmd)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the noise")
+    args = parser.parse_args()
+    if not (args.real / "labels.csv").is_file():
+        sys.exit(f"no real clips at {args.real} (give --real DIR)")
+    configs = args.config or ["--params forward-camera", "--model lgmd"]
+    args.out.mkdir(parents=True, exist_ok=True)
+    print("| version | " + " | ".join(f"`{c}`" for c in configs) + " |")
+    print("|---" * (len(configs) + 1) + "|")
+    print("| as shared | " + " | ".join(
+        score(args.real, c, args.out / f"shared.{i}.json") for i, c in enumerate(configs))
+        + " |")
+    for name, (change, target) in variants(args.seed).items():
+        folder = args.out / name.replace(" ", "_").replace("~", "")
+        render(args.real, folder, change, target)
+        cells = [score(folder, c, args.out / f"{folder.name}.{i}.json")
+                 for i, c in enumerate(configs)]
+        print(f"| {name} | " + " | ".join(cells) + " |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
