@@ -1,21 +1,24 @@
-"""The second and further models of a pass, stepped in a forked child process.
+"""The second and further models of a pass, stepped in a forked child that also decodes.
 
 A file's frames step in chunks of 16 (:data:`afvnn_cli.pipeline.CHUNK_FRAMES`),
 each model over the whole chunk in turn. With two models on two cores the second
 core did little beside the decoder process (~45 us a frame of 128x128) while the
-first stepped AFVNN (~190 us) and then LGMD (~65 us). Here the other models live
-in a child forked at the start of the pass: per chunk the parent writes the
-chunk's gray frames (one ``(T, H, W)`` uint8 message) to a pipe, steps the first
-model meanwhile, and then reads the child's rows of the chunk, the same Python
-values :func:`step_columns` gives in-process (pickled: ints stay ints, every
-float keeps its bits), debug columns included (docs/performance.md, round 9).
+first stepped AFVNN (~190 us) and then LGMD (~65 us). Here a child forked at the
+start of the pass opens the same video, decodes it with the same code
+(:class:`~afvnn_cli.video.VideoSource`, gray at the models' size) and steps the
+other models over each chunk; it writes the chunk's frames and the models' rows
+to a pipe, one message a chunk. The rows are the Python values
+:func:`step_columns` gives in-process (pickled: ints stay ints, every float keeps
+its bits), debug columns included. The parent steps the first model over the
+frames and stores both (docs/performance.md, round 9): two processes, one a core.
 
-The child steps only what it is sent and answers every chunk before the next
-comes, so it never gets ahead of the parent. It ignores Ctrl-C (the parent's
-first Ctrl-C waits for the chunk's end, as in-process), dies with its parent,
-and is killed and reaped when the pass ends, however it ends. A child that
-fails (killed, an error in a model) ends the pass with :class:`ModelProcessError`
-after the chunks already stored: never a hang, never rows of another model.
+The child runs ahead as far as the pipe lets it. A damaged video's error comes
+over the pipe after the frames before it, as decoding here would raise it. The
+child ignores Ctrl-C (the parent's first Ctrl-C waits for the chunk's end, as
+in-process), dies with its parent, and is killed and reaped when the pass ends,
+however it ends. A child that fails (killed, an error in a model) ends the pass
+with :class:`ModelProcessError` after the chunks already stepped: never a hang,
+never rows of other frames. Like the decoder process, it needs a regular file.
 """
 
 from __future__ import annotations
@@ -27,21 +30,25 @@ import pickle
 import signal
 import struct
 import warnings
-from collections.abc import Sequence
+from collections import deque
+from collections.abc import Callable, Generator, Sequence
 from typing import Any
 
 import numpy as np
 
 from afvnn_cli.decoder_process import core_free
-from afvnn_cli.errors import EXIT_PROCESSING, AfvnnError
+from afvnn_cli.errors import EXIT_PROCESSING, AfvnnError, VideoError, VideoTruncatedError
 from afvnn_cli.processes import detach_child, read_into, start_method, write_all
+from afvnn_cli.video import Frame, VideoSource
 
-#: A chunk's frames: (frames, height, width), then the uint8 pixels.
-_CHUNK = struct.Struct("<III")
-#: The child's answer: (kind, payload bytes), then the pickled payload.
-_ANSWER = struct.Struct("<II")
-_ROWS, _FAILED = 0, 1
-#: Bytes a pipe may hold: a chunk of 16 frames of 128x128 (256 KiB) goes in one write.
+#: Message kinds: a chunk (frames, then the models' pickled columns), the video's end,
+#: a video error (its class name and text), a model's failure (its text).
+_CHUNK, _END, _VIDEO_ERROR, _FAILED = 0, 1, 2, 3
+#: (kind, frames, payload bytes after the frames) before every message.
+_HEADER = struct.Struct("<III")
+_VIDEO_ERRORS: dict[str, type[Exception]] = {"VideoError": VideoError,
+                                             "VideoTruncatedError": VideoTruncatedError}
+#: Bytes a pipe may hold: a few chunks of 16 frames of 128x128 (256 KiB each).
 _PIPE_BYTES = 1 << 20
 
 
@@ -55,15 +62,16 @@ class ModelProcessError(AfvnnError):
     exit_code = EXIT_PROCESSING
 
 
-def available() -> bool:
-    """Whether a models' process can be forked here and would pay.
+def available(source: object) -> bool:
+    """Whether a models' process can decode ``source`` and would pay.
 
-    Forking must be safe (:func:`~afvnn_cli.processes.start_method`: Linux, one
-    thread in this process), and a core must be free
-    (:func:`~afvnn_cli.decoder_process.core_free`): where every other core is
-    busy the child's steps come out of the parent's time, plus the hand-overs.
+    ``source`` must be a regular file (the child opens it again); forking must be
+    safe (:func:`~afvnn_cli.processes.start_method`: Linux, one thread in this
+    process); and a core must be free (:func:`~afvnn_cli.decoder_process.core_free`):
+    where every other core is busy the child's work comes out of the parent's time.
     """
-    return start_method() == "fork" and core_free()
+    return (isinstance(source, str) and os.path.isfile(source)
+            and start_method() == "fork" and core_free())
 
 
 def step_columns(model: Any, outputs: Sequence[str], frames: np.ndarray,
@@ -82,24 +90,22 @@ def step_columns(model: Any, outputs: Sequence[str], frames: np.ndarray,
 
 
 class LaneChild:
-    """A forked process stepping ``models`` (each with its ``outputs``) a chunk at a time."""
+    """A forked process decoding a video and stepping ``models`` over it, ``chunk`` frames a time.
+
+    :meth:`frames` yields the frames as they come; :meth:`receive` then gives the
+    models' columns of the chunk just yielded.
+    """
 
     #: Children forked by this process so far (the benchmark counts the runs using one).
     forked = 0
 
-    def __init__(self, models: Sequence[Any], outputs: Sequence[Sequence[str]],
-                 chunked: bool) -> None:
+    def __init__(self, open_video: Callable[[], VideoSource], models: Sequence[Any],
+                 outputs: Sequence[Sequence[str]], chunk: int) -> None:
         self.names = ",".join(getattr(m, "name", type(m).__name__) for m in models)
-        to_child, from_parent = os.pipe()[::-1]
-        try:
-            from_child, to_parent = os.pipe()
-        except OSError:
-            os.close(to_child)
-            os.close(from_parent)
-            raise
-        for fd in (to_child, to_parent):
-            with contextlib.suppress(OSError, AttributeError):  # Linux only; 64 KiB works too
-                fcntl.fcntl(fd, fcntl.F_SETPIPE_SZ, _PIPE_BYTES)
+        self.waiting: deque[tuple[int, int, list[list[list[Any]]]]] = deque()
+        read, write = os.pipe()
+        with contextlib.suppress(OSError, AttributeError):  # Linux only; 64 KiB works too
+            fcntl.fcntl(write, fcntl.F_SETPIPE_SZ, _PIPE_BYTES)
         parent = os.getpid()
         # Ctrl-C ignored over the fork: the child starts ignoring it, and the parent's
         # own handler (between_frames) comes back before any step.
@@ -111,38 +117,57 @@ class LaneChild:
                 warnings.simplefilter("ignore", DeprecationWarning)
                 pid = os.fork()
             if pid == 0:
-                _serve(parent, from_parent, to_parent, models, outputs, chunked)
+                _serve(parent, write, open_video, models, outputs, chunk)
         except BaseException:
-            for fd in (to_child, from_parent, from_child, to_parent):
-                os.close(fd)
+            os.close(read)
+            os.close(write)
             raise
         finally:
             signal.signal(signal.SIGINT, previous)
-        os.close(from_parent)
-        os.close(to_parent)
+        os.close(write)
         LaneChild.forked += 1
-        self.pid, self.to_child, self.from_child = pid, to_child, from_child
+        self.pid, self.fd = pid, read
 
-    def send(self, frames: np.ndarray) -> None:
-        """Hand the child a chunk's gray frames ``(T, H, W)`` uint8."""
-        try:
-            write_all(self.to_child, _CHUNK.pack(*frames.shape),
-                       np.ascontiguousarray(frames))
-        except OSError:  # a broken pipe: the child is gone
-            raise self._failed(None) from None
+    def frames(self, video: VideoSource) -> Generator[Frame, None, None]:
+        """The frames of ``video`` as the child decoded them; then its video's error.
 
-    def receive(self) -> list[list[list[Any]]]:
-        """The child's answer to the last chunk: per model, its outputs' columns."""
-        header = bytearray(_ANSWER.size)
-        if read_into(self.from_child, header) < len(header):
-            raise self._failed(None)
-        kind, size = _ANSWER.unpack(header)
-        payload = bytearray(size)
-        if read_into(self.from_child, payload) < size:
-            raise self._failed(None)
-        if kind != _ROWS:
-            raise self._failed(payload.decode("utf-8", "replace"))
-        return pickle.loads(payload)
+        Raises
+        ------
+        VideoError, VideoTruncatedError
+            As ``video`` would, with the same message, after the same frames.
+        ModelProcessError
+            The child stopped before the video's end.
+        """
+        height, width = video.size[1], video.size[0]
+        index = 0
+        header = bytearray(_HEADER.size)
+        while True:
+            if read_into(self.fd, header) < len(header):
+                raise self._failed(None)
+            kind, count, size = _HEADER.unpack(header)
+            images = np.empty((count, height, width), np.uint8)
+            payload = bytearray(size)
+            if read_into(self.fd, images) < images.nbytes or read_into(self.fd, payload) < size:
+                raise self._failed(None)
+            if kind == _END:
+                return
+            text = payload.decode("utf-8", "replace")
+            if kind == _VIDEO_ERROR:
+                name, _, message = text.partition("\n")
+                raise _VIDEO_ERRORS.get(name, VideoError)(message)
+            if kind != _CHUNK:
+                raise self._failed(text)
+            self.waiting.append((index, count, pickle.loads(payload)))
+            for image in images:
+                yield Frame(index, video.time_of(index), image)
+                index += 1
+
+    def receive(self, first: int, count: int) -> list[list[list[Any]]]:
+        """Per model, its outputs' columns over frames ``first`` to ``first + count - 1``."""
+        if not self.waiting or self.waiting[0][:2] != (first, count):
+            raise ModelProcessError(f"the process stepping {self.names} sent the rows of "
+                                    "other frames than those stepped here")
+        return self.waiting.popleft()[2]
 
     def _failed(self, why: str | None) -> ModelProcessError:
         if why is None:
@@ -155,10 +180,9 @@ class LaneChild:
                                  "outputs hold the frames every model stepped before it")
 
     def close(self) -> None:
-        """Kill and reap the child; close the pipes."""
-        for fd in (self.to_child, self.from_child):
-            with contextlib.suppress(OSError):
-                os.close(fd)
+        """Kill and reap the child; close the pipe."""
+        with contextlib.suppress(OSError):
+            os.close(self.fd)
         if self.pid:
             with contextlib.suppress(ProcessLookupError):
                 os.kill(self.pid, signal.SIGKILL)
@@ -167,28 +191,48 @@ class LaneChild:
             self.pid = 0
 
 
-def _serve(parent: int, read: int, write: int,
-           models: Sequence[Any], outputs: Sequence[Sequence[str]], chunked: bool) -> None:
-    """The child: step every chunk it is sent, answer, exit. Never returns into the parent."""
+def _serve(parent: int, write: int, open_video: Callable[[], VideoSource],
+           models: Sequence[Any], outputs: Sequence[Sequence[str]], chunk: int) -> None:
+    """The child: decode, step, send, exit. Never returns into the parent's code."""
     code = 1
     try:
-        detach_child(parent, read, write)
-        header = bytearray(_CHUNK.size)
-        while read_into(read, header) == len(header):
-            shape = _CHUNK.unpack(header)
-            frames = np.empty(shape, np.uint8)
-            if read_into(read, frames) < frames.nbytes:
-                break
+        detach_child(parent, write)
+        video = open_video()
+        width, height = video.size
+        frames = np.empty((chunk, height, width), np.uint8)
+        count = 0
+
+        def flush() -> bool:
+            """Send the chunk so far; False if a model failed (said to the parent)."""
+            nonlocal count
             try:
-                answer = pickle.dumps([step_columns(m, keys, frames, chunked)
+                answer = pickle.dumps([step_columns(m, keys, frames[:count], chunked=True)
                                        for m, keys in zip(models, outputs, strict=True)],
                                       pickle.HIGHEST_PROTOCOL)
-                kind = _ROWS
             except Exception as exc:  # the parent says it in one line and stops
-                answer, kind = f"{type(exc).__name__}: {exc}".encode(), _FAILED
-            write_all(write, _ANSWER.pack(kind, len(answer)), answer)
-            if kind == _FAILED:
-                break
+                message = f"{type(exc).__name__}: {exc}".encode()
+                write_all(write, _HEADER.pack(_FAILED, 0, len(message)), message)
+                return False
+            write_all(write, _HEADER.pack(_CHUNK, count, len(answer)), frames[:count], answer)
+            count = 0
+            return True
+
+        try:
+            for frame in video:
+                frames[count] = frame.gray
+                count += 1
+                if count == chunk and not flush():
+                    return
+        except (VideoError, VideoTruncatedError) as exc:
+            if count and not flush():
+                return
+            message = f"{type(exc).__name__}\n{exc}".encode()
+            write_all(write, _HEADER.pack(_VIDEO_ERROR, 0, len(message)), message)
+            code = 0
+            return
+        if count and not flush():
+            return
+        write_all(write, _HEADER.pack(_END, 0, 0))
         code = 0
     except BaseException:  # a broken pipe (the parent went), anything: the parent reports it
         pass

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 
-from afvnn_cli import decoder_process, lane_process, processes
+from afvnn_cli import decoder_process, lane_process
 from afvnn_cli.errors import OutputError, ParamError, VideoError, VideoTruncatedError
 from afvnn_cli.frames_in import ARRAY_SOURCE, first_image, frame_stack, is_in_memory
 from afvnn_cli.frames_in import frames as in_memory_frames
@@ -153,7 +153,7 @@ def run_frames_multi(
     sinks_per_model: Sequence[Sequence[Sink]],
     progress: Progress | None = None,
     feed: LiveFeed | None = None,
-    model_process: bool = False,
+    lane_child: lane_process.LaneChild | None = None,
 ) -> list[RunResult]:
     """Drive every model with the same ``frames``; model ``i`` feeds ``sinks_per_model[i]``.
 
@@ -165,10 +165,9 @@ def run_frames_multi(
     video's length, and would make a short clip look slow. ``feed``, the live feed
     the frames come from, gives the counts of dropped and queued frames; the
     dropped count goes to the sinks as ``info.extra["dropped_frames"]``.
-    ``model_process``: the models after the first step in a forked child process
-    (:mod:`afvnn_cli.lane_process`) where the pass steps in chunks, and forking is
-    still safe; the caller has checked that a core is free. The parent's objects
-    of those models then stay as they were.
+    ``lane_child``: the process that decodes ``frames`` and steps the models after
+    the first (:mod:`afvnn_cli.lane_process`), a file's pass in chunks; the
+    parent's objects of those models then stay as they were.
     """
     keys = [(*info.columns, *info.debug_columns) for info in infos]
     # One tuple per frame, in ``keys`` order; the table is built once at the end.
@@ -184,29 +183,18 @@ def run_frames_multi(
         for model, info in zip(models, infos, strict=True):
             tell_frame_rate(model, info.fps)
         start = time.perf_counter()
-        reads_model = any(getattr(sink, "reads_model", False) for mine in opened
-                          for sink in mine)
-        chunk = 1 if feed is not None or reads_model else CHUNK_FRAMES
+        chunk = 1 if feed is not None or reads_model(opened) else CHUNK_FRAMES
         lanes = [_Lane(model, ks, store, mine, chunk > 1)
                  for model, ks, store, mine in zip(models, keys, stores, opened, strict=True)]
-        child = None
         try:
-            if (model_process and chunk > 1 and len(models) > 1
-                    and processes.start_method() == "fork"):
-                with contextlib.suppress(OSError):  # no process to be had: all step here
-                    child = lane_process.LaneChild(models[1:], [k[2:] for k in keys[1:]],
-                                                   chunked=True)
             # A Ctrl-C waits for the end of a chunk: every model has stepped it, every
             # sink has written it.
             for batch in between_frames(_chunks(frames, chunk)):
-                _step_chunk(lanes, batch, progress, infos[0].frame_count, child)
+                _step_chunk(lanes, batch, progress, infos[0].frame_count, lane_child)
         except KeyboardInterrupt:
             interrupted = True
         except (VideoTruncatedError, lane_process.ModelProcessError) as exc:
             error = str(exc)
-        finally:
-            if child is not None:
-                child.close()
         seconds = time.perf_counter() - start
         partial = interrupted or error is not None
         dropped, queued = (feed.dropped, feed.queued) if feed is not None else (0, 0)
@@ -288,18 +276,16 @@ def _step_chunk(lanes: Sequence[_Lane], frames: list[Frame], progress: Progress 
                 total: int | None, child: lane_process.LaneChild | None = None) -> None:
     """Step each model over ``frames`` in turn, then store and write their rows.
 
-    With a ``child`` every model but the first steps there, while the first steps
-    here. A second Ctrl-C meanwhile (the first waits for the chunk's end) keeps the
+    With a ``child`` every model but the first has stepped there; their rows come
+    from it. A second Ctrl-C meanwhile (the first waits for the chunk's end) keeps the
     frames that every model has stepped, so that all tables end at the same frame.
     """
     rows: list[list[tuple[Any, ...]]] = [[] for _ in lanes]
     indices = [frame.index for frame in frames]
     times = [frame.time_s for frame in frames]
     stack = np.stack([frame.gray for frame in frames]) \
-        if child is not None or any(lane.step_chunk is not None for lane in lanes) else None
+        if any(lane.step_chunk is not None for lane in lanes) else None
     try:
-        if child is not None:
-            child.send(stack)
         for lane, mine in zip(lanes[:1] if child is not None else lanes, rows, strict=False):
             outputs = lane.keys[2:]
             if lane.step_chunk is not None:
@@ -313,7 +299,8 @@ def _step_chunk(lanes: Sequence[_Lane], frames: list[Frame], progress: Progress 
                 # (1,) arrays -> Python scalars; the record dict only when a sink reads it.
                 mine.append((frame.index, frame.time_s, *[out[k].item() for k in outputs]))
         if child is not None:
-            for mine, columns in zip(rows[1:], child.receive(), strict=True):
+            for mine, columns in zip(rows[1:], child.receive(indices[0], len(frames)),
+                                     strict=True):
                 mine.extend(zip(indices, times, *columns, strict=True))
     finally:
         done = min(map(len, rows), default=0)
@@ -423,11 +410,11 @@ def run_models(
     running one thread, no sink showing the input in colour); else the caller's
     thread does. A camera or a stream runs as :func:`run_live`.
 
-    With ``decode_ahead`` and ``model_process`` (the caller has two cores), the
-    second and further models step in a forked child process, beside the first
-    (:mod:`afvnn_cli.lane_process`; a file of small frames, Linux, one thread
-    here, a core free at the start, no sink reading a model's state); the frames
-    then decode here, not in a decoder process.
+    With ``decode_ahead`` and ``model_process`` (the caller has two cores), a
+    forked child process decodes the video and steps the second and further models,
+    beside the first (:mod:`afvnn_cli.lane_process`; a file of small frames, Linux,
+    one thread here, a core free at the start, no sink reading a model's state or
+    showing the input in colour).
 
     Raises
     ------
@@ -442,9 +429,11 @@ def run_models(
     video = VideoSource(source, size, decode_threads, colour)
     small = (decode_ahead and not video.is_live and video.input_width * video.input_height
              <= _DECODE_INLINE_AREA * size[0] * size[1])
-    # The other models in a forked child, which then decodes nothing: three processes
-    # on two cores cost more than decoding here (docs/performance.md, round 9).
-    model_process = model_process and small and len(models) > 1 and lane_process.available()
+    # The other models in a forked child that decodes too: one process a core
+    # (docs/performance.md, round 9); it sends gray frames only.
+    model_process = (model_process and small and len(models) > 1 and not colour
+                     and not reads_model(sinks_per_model)
+                     and lane_process.available(video.source))
     in_child = False
     if small:
         decode_ahead = False
@@ -461,11 +450,18 @@ def run_models(
                         name=video.name)
     infos = _infos(video.name, video.fps, video.input_width, video.input_height,
                    video.frame_count, models)
-    images: Generator[np.ndarray, None, None] | None
-    if in_child:
-        threads = 1 if decode_threads is None else decode_threads
+    images: Generator[np.ndarray, None, None] | None = None
+    lane_child = None
+    threads = 1 if decode_threads is None else decode_threads
+    if model_process:
+        outputs = [(*info.columns, *info.debug_columns)[2:] for info in infos[1:]]
+        with contextlib.suppress(OSError):  # no process to be had: all steps here
+            lane_child = lane_process.LaneChild(lambda: VideoSource(source, size, threads),
+                                                models[1:], outputs, CHUNK_FRAMES)
+    if lane_child is not None:
+        it = lane_child.frames(video)
+    elif in_child:
         it = decoder_process.relay(video, lambda: VideoSource(source, size, threads))
-        images = None
     else:
         # Decode on a reader thread, overlapping the models; closing joins it. The reader
         # decodes and converts to gray, the resize runs here (the split measured fastest,
@@ -481,9 +477,11 @@ def run_models(
         # Peek the first frame so that an empty video fails before any output is opened.
         first = next(it)
         return run_frames_multi(_chain(first, it), infos, models, sinks_per_model, progress,
-                                model_process=model_process)
+                                lane_child=lane_child)
     finally:
         it.close()
+        if lane_child is not None:
+            lane_child.close()
         if images is not None:
             images.close()
 
@@ -572,6 +570,12 @@ def frame_size(models: Sequence[Model]) -> tuple[int, int]:
         got = ", ".join(f"{name} {w}x{h}" for name, (w, h) in sizes.items())
         raise ParamError(f"models read the video once and must share the frame size; got {got}")
     return next(iter(sizes.values()))
+
+
+def reads_model(sinks_per_model: Sequence[Sequence[Sink]]) -> bool:
+    """Whether a sink reads a model's state at the frame it writes (``--mcap-layers``)."""
+    return any(getattr(sink, "reads_model", False) for sinks in sinks_per_model
+               for sink in sinks)
 
 
 def wants_source(sinks_per_model: Sequence[Sequence[Sink]]) -> bool:

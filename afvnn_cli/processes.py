@@ -89,7 +89,10 @@ def start_method() -> str:
 
 def read_into(fd: int, buffer: Buffer) -> int:
     """Fill ``buffer`` from ``fd``; the bytes read, fewer at the end of the pipe."""
-    view = memoryview(buffer).cast("B")
+    view = memoryview(buffer)
+    if not view.nbytes:
+        return 0
+    view = view.cast("B")
     done = 0
     while done < len(view):
         got = os.readv(fd, [view[done:]])

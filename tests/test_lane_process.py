@@ -14,7 +14,7 @@ import pytest
 from click.testing import CliRunner
 from helpers import drifting_square, write_video
 
-from afvnn_cli import lane_process, processes
+from afvnn_cli import lane_process
 from afvnn_cli.cli.main import cli
 from afvnn_cli.models.afvnn import AFVNNModel
 from afvnn_cli.models.lgmd import LgmdModel
@@ -39,7 +39,6 @@ def _all_children() -> set[int]:
 @pytest.fixture(autouse=True)
 def forkable(monkeypatch: pytest.MonkeyPatch) -> list[int]:
     """Fork allowed and a core free, whatever other tests and processes do; the pids forked."""
-    monkeypatch.setattr(processes, "start_method", lambda: "fork")
     monkeypatch.setattr(lane_process, "start_method", lambda: "fork")
     monkeypatch.setattr(lane_process, "core_free", lambda: True)
     pids: list[int] = []
@@ -56,9 +55,14 @@ def forkable(monkeypatch: pytest.MonkeyPatch) -> list[int]:
 
 
 def _gone(pid: int, within: float = 5.0) -> bool:
+    """Whether process ``pid`` has exited (or is a zombie) within ``within`` s."""
     deadline = time.monotonic() + within
     while time.monotonic() < deadline:
-        if not Path(f"/proc/{pid}").exists():
+        try:
+            state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        except (FileNotFoundError, ProcessLookupError):
+            return True
+        if state in ("Z", "X"):
             return True
         time.sleep(0.02)
     return False
@@ -154,22 +158,53 @@ def test_no_child_where_it_cannot_pay_or_is_not_safe(clip: Path, forkable: list[
     assert len(forkable) == 1
 
 
-def test_a_killed_child_ends_the_run_in_one_line(clip: Path, tmp_path: Path,
+def _slow_from_the_second_chunk(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The child's models take 0.3 s a chunk from the second on: it is not ahead."""
+    parent, calls = os.getpid(), [0]
+    step_columns = lane_process.step_columns
+
+    def slow(*args: Any, **kwargs: Any) -> list[list[Any]]:
+        if os.getpid() != parent:
+            calls[0] += 1
+            if calls[0] >= 2:
+                time.sleep(0.3)
+        return step_columns(*args, **kwargs)
+
+    monkeypatch.setattr(lane_process, "step_columns", slow)
+
+
+def test_a_killed_child_ends_the_run_in_one_line(clip: Path, monkeypatch: pytest.MonkeyPatch,
                                                  forkable: list[int]) -> None:
+    _slow_from_the_second_chunk(monkeypatch)
+
     def kill_child() -> None:
         os.kill(forkable[0], signal.SIGKILL)
 
-    logs = [_Log(at=(CHUNK_FRAMES + 2, kill_child)), _Log()]
+    logs = [_Log(at=(2, kill_child)), _Log()]
     results = run_models(clip, _models(), [[logs[0]], [logs[1]]])
     assert _gone(forkable[0])
-    # Killed while the second chunk was written here: the third never came back.
+    # Killed while the first chunk was written here: the second never came.
     for result, log in zip(results, logs, strict=True):
         assert result.partial and not result.interrupted and log.partial is True
-        assert [row[0] for row in result.rows] == list(range(2 * CHUNK_FRAMES))
-        assert len(log.records) == 2 * CHUNK_FRAMES
+        assert [row[0] for row in result.rows] == list(range(CHUNK_FRAMES))
+        assert len(log.records) == CHUNK_FRAMES
     assert results[0].error == (
         "the process stepping lgmd stopped (killed by signal 9); outputs hold the frames "
         "every model stepped before it")
+
+
+def test_a_damaged_videos_error_is_the_one_decoding_here_gives(
+        tmp_path: Path, forkable: list[int]) -> None:
+    whole = write_video(tmp_path / "whole.avi", drifting_square(150))
+    cut = tmp_path / "cut.avi"
+    cut.write_bytes(whole.read_bytes()[: whole.stat().st_size // 2])
+    here = run_models(cut, _models(), model_process=False)
+    assert forkable == []
+    there = run_models(cut, _models())
+    assert len(forkable) == 1
+    assert "decoding stopped at frame" in (here[0].error or "")
+    for a, b in zip(there, here, strict=True):
+        assert a.error == b.error and a.rows == b.rows and 0 < len(a.rows) < 150
 
 
 def test_detect_says_a_dead_childs_error_in_one_line(clip: Path, tmp_path: Path,
@@ -198,18 +233,20 @@ def test_detect_says_a_dead_childs_error_in_one_line(clip: Path, tmp_path: Path,
     assert len(forkable) == 1 and _gone(forkable[0])
 
 
-def test_ctrl_c_ends_every_table_at_the_same_frame(clip: Path, forkable: list[int]) -> None:
-    steps = [0]
+def test_ctrl_c_ends_every_table_at_the_same_frame(clip: Path, monkeypatch: pytest.MonkeyPatch,
+                                                   forkable: list[int]) -> None:
+    _slow_from_the_second_chunk(monkeypatch)  # the child is busy when the Ctrl-C comes
+    steps, alive = [0], []
 
     class CtrlC(AFVNNModel):
         def step(self, frames: np.ndarray) -> dict[str, np.ndarray]:
             steps[0] += 1
             if steps[0] == 4:
-                # While the child steps the same chunk; a terminal's Ctrl-C reaches the
-                # whole process group, and the child must ignore it.
+                # A terminal's Ctrl-C reaches the whole process group: the child must
+                # ignore it, and the parent stop at the chunk's end.
                 os.kill(forkable[0], signal.SIGINT)
                 os.kill(os.getpid(), signal.SIGINT)
-                time.sleep(0.05)  # time for a child that did not ignore it to die
+                alive.append(not _gone(forkable[0], within=0.2))
             return super().step(frames)
 
     logs = [_Log(), _Log()]
@@ -219,6 +256,7 @@ def test_ctrl_c_ends_every_table_at_the_same_frame(clip: Path, forkable: list[in
         assert result.interrupted and result.error is None and log.partial is True
         assert [row[0] for row in result.rows] == list(range(CHUNK_FRAMES))
         assert [r["frame"] for r in log.records] == list(range(CHUNK_FRAMES))
+    assert alive == [True]
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
     assert _gone(forkable[0])
 
