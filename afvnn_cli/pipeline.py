@@ -283,10 +283,11 @@ def _step_chunk(lanes: Sequence[_Lane], frames: list[Frame], progress: Progress 
     rows: list[list[tuple[Any, ...]]] = [[] for _ in lanes]
     indices = [frame.index for frame in frames]
     times = [frame.time_s for frame in frames]
+    here = lanes[:1] if child is not None else lanes
     stack = np.stack([frame.gray for frame in frames]) \
-        if any(lane.step_chunk is not None for lane in lanes) else None
+        if any(lane.step_chunk is not None for lane in here) else None
     try:
-        for lane, mine in zip(lanes[:1] if child is not None else lanes, rows, strict=False):
+        for lane, mine in zip(here, rows, strict=False):
             outputs = lane.keys[2:]
             if lane.step_chunk is not None:
                 # (T,) arrays -> Python scalars, a column at a time; the rows only once the

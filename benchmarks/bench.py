@@ -140,8 +140,8 @@ def two_models(frames: list[np.ndarray], small: Path, big: Path, repeats: int
 
     A run is ``run_models`` with a CSV sink per model, as ``afvnn detect --csv``
     does, on the 3,000-frame 128x128 video and on the 640x480 one. On the 128x128
-    one LGMD steps in a child process where a core is free at the run's start
-    (:mod:`afvnn_cli.lane_process`); "models here" is the same run with
+    one LGMD steps in a child process that also decodes, where a core is free at
+    the run's start (:mod:`afvnn_cli.lane_process`); "models here" is the same run with
     ``model_process=False``, both models in this process (rounds 6-8), and "child
     forced" forks the child whether a core is free or not. ``lane process`` is the
     share of the runs as built that used the child.
