@@ -7,6 +7,8 @@ No test module imports another.
 from __future__ import annotations
 
 import csv
+import os
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -102,6 +104,26 @@ def drifting_square(n: int, side: int = 32) -> list[np.ndarray]:
         image[max(0, c - r):c + r, max(0, 14 - r):14 + r] = 230
         out.append(image)
     return out
+
+
+def child_pids() -> set[int]:
+    """The pids of this process's children, zombies included (Linux)."""
+    pid = os.getpid()
+    return {int(c) for c in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()}
+
+
+def exited(pid: int, within: float = 5.0) -> bool:
+    """Whether process ``pid`` is gone (or a zombie: it has exited) within ``within`` s."""
+    deadline = time.monotonic() + within
+    while time.monotonic() < deadline:
+        try:
+            state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        except (FileNotFoundError, ProcessLookupError):
+            return True
+        if state in ("Z", "X"):
+            return True
+        time.sleep(0.02)
+    return False
 
 
 def run_model(frames: Sequence[np.ndarray], params=None) -> dict[str, np.ndarray]:

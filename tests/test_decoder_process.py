@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from helpers import write_video
+from helpers import child_pids, exited, write_video
 
 from afvnn_cli import decoder_process, pipeline
 from afvnn_cli.cli.main import cli
@@ -28,11 +28,6 @@ pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"),
 SIZE = (128, 128)
 
 
-def _all_children() -> set[int]:
-    pid = os.getpid()
-    return {int(c) for c in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()}
-
-
 #: Children of this process that other tests left (a resource tracker, a cluster).
 _OTHERS: set[int] = set()
 
@@ -40,26 +35,12 @@ _OTHERS: set[int] = set()
 @pytest.fixture(autouse=True)
 def _others() -> None:
     _OTHERS.clear()
-    _OTHERS.update(_all_children())
+    _OTHERS.update(child_pids())
 
 
 def _children() -> list[int]:
     """This test's child processes."""
-    return sorted(_all_children() - _OTHERS)
-
-
-def _gone(pid: int, within: float = 5.0) -> bool:
-    """Whether process ``pid`` is gone (or a zombie: it has exited) within ``within`` s."""
-    deadline = time.monotonic() + within
-    while time.monotonic() < deadline:
-        try:
-            state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-        except (FileNotFoundError, ProcessLookupError):
-            return True
-        if state in ("Z", "X"):
-            return True
-        time.sleep(0.02)
-    return False
+    return sorted(child_pids() - _OTHERS)
 
 
 class Counting(VideoSource):
@@ -206,7 +187,7 @@ def test_the_child_dies_with_its_parent(tmp_path: Path) -> None:
         assert len(children) == 1
         parent.send_signal(signal.SIGKILL)  # no finally, no cleanup in the parent
         parent.wait(timeout=10)
-        assert _gone(children[0])
+        assert exited(children[0])
     finally:
         parent.kill()
         parent.wait()

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from helpers import drifting_square, write_video
+from helpers import child_pids, drifting_square, exited, write_video
 
 from afvnn_cli import lane_process
 from afvnn_cli.cli.main import cli
@@ -31,11 +31,6 @@ SIDE = 32
 FRAMES = 2 * CHUNK_FRAMES + 5  # two whole chunks and a short one
 
 
-def _all_children() -> set[int]:
-    pid = os.getpid()
-    return {int(c) for c in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()}
-
-
 @pytest.fixture(autouse=True)
 def forkable(monkeypatch: pytest.MonkeyPatch) -> list[int]:
     """Fork allowed and a core free, whatever other tests and processes do; the pids forked."""
@@ -49,23 +44,9 @@ def forkable(monkeypatch: pytest.MonkeyPatch) -> list[int]:
         pids.append(self.pid)
 
     monkeypatch.setattr(lane_process.LaneChild, "__init__", spy)
-    others = _all_children()
+    others = child_pids()
     yield pids
-    assert _all_children() - others == set()  # no child left, not even a zombie
-
-
-def _gone(pid: int, within: float = 5.0) -> bool:
-    """Whether process ``pid`` has exited (or is a zombie) within ``within`` s."""
-    deadline = time.monotonic() + within
-    while time.monotonic() < deadline:
-        try:
-            state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-        except (FileNotFoundError, ProcessLookupError):
-            return True
-        if state in ("Z", "X"):
-            return True
-        time.sleep(0.02)
-    return False
+    assert child_pids() - others == set()  # no child left, not even a zombie
 
 
 @pytest.fixture
@@ -112,7 +93,7 @@ def test_the_childs_rows_are_those_stepped_here(clip: Path, tmp_path: Path,
     here, here_logs, here_csv = run(False, "here")
     assert forkable == []
     there, there_logs, there_csv = run(True, "there")
-    assert len(forkable) == 1 and _gone(forkable[0])
+    assert len(forkable) == 1 and exited(forkable[0])
     assert there_csv == here_csv
     for a, b in zip(there, here, strict=True):
         assert a.rows == b.rows and len(a.rows) == FRAMES and not a.partial
@@ -182,7 +163,7 @@ def test_a_killed_child_ends_the_run_in_one_line(clip: Path, monkeypatch: pytest
 
     logs = [_Log(at=(2, kill_child)), _Log()]
     results = run_models(clip, _models(), [[logs[0]], [logs[1]]])
-    assert _gone(forkable[0])
+    assert exited(forkable[0])
     # Killed while the first chunk was written here: the second never came.
     for result, log in zip(results, logs, strict=True):
         assert result.partial and not result.interrupted and log.partial is True
@@ -230,7 +211,7 @@ def test_detect_says_a_dead_childs_error_in_one_line(clip: Path, tmp_path: Path,
     for name in ("afvnn", "lgmd"):  # the first chunk, in both
         lines = (tmp_path / f"run.{name}.csv").read_text().splitlines()
         assert len(lines) == 1 + CHUNK_FRAMES
-    assert len(forkable) == 1 and _gone(forkable[0])
+    assert len(forkable) == 1 and exited(forkable[0])
 
 
 def test_ctrl_c_ends_every_table_at_the_same_frame(clip: Path, monkeypatch: pytest.MonkeyPatch,
@@ -246,7 +227,7 @@ def test_ctrl_c_ends_every_table_at_the_same_frame(clip: Path, monkeypatch: pyte
                 # ignore it, and the parent stop at the chunk's end.
                 os.kill(forkable[0], signal.SIGINT)
                 os.kill(os.getpid(), signal.SIGINT)
-                alive.append(not _gone(forkable[0], within=0.2))
+                alive.append(not exited(forkable[0], within=0.2))
             return super().step(frames)
 
     logs = [_Log(), _Log()]
@@ -258,7 +239,7 @@ def test_ctrl_c_ends_every_table_at_the_same_frame(clip: Path, monkeypatch: pyte
         assert [r["frame"] for r in log.records] == list(range(CHUNK_FRAMES))
     assert alive == [True]
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
-    assert _gone(forkable[0])
+    assert exited(forkable[0])
 
 
 def test_batch_gives_the_same_files_with_and_without_the_child(
