@@ -20,19 +20,15 @@ ends. Like the rest of the video layer, this knows nothing of the model.
 
 from __future__ import annotations
 
-import contextlib
-import fcntl
 import os
 import select
-import signal
 import struct
-import warnings
 from collections.abc import Callable, Generator, Iterator
 
 import numpy as np
 
 from afvnn_cli.errors import VideoError, VideoTruncatedError
-from afvnn_cli.processes import detach_child, read_into, start_method, write_all
+from afvnn_cli.processes import fork_writer, read_into, reap, start_method, write_all
 from afvnn_cli.video import Frame, VideoSource
 
 #: Message kinds on the pipe: a batch of frames, the video's end, a video error.
@@ -137,23 +133,8 @@ class _Child:
         self.waiting: list[np.ndarray] = []
         self.ended = self.failed = False
         self.error: Exception | None = None
-        read, write = os.pipe()
-        with contextlib.suppress(OSError, AttributeError):  # Linux only; 64 KiB works too
-            fcntl.fcntl(write, fcntl.F_SETPIPE_SZ, _PIPE_BYTES)
-        parent = os.getpid()
-        try:
-            with warnings.catch_warnings():
-                # Python 3.12 warns of the threads of OpenBLAS's and OpenCV's idle pools;
-                # available() made sure that no Python thread holds a lock the child needs.
-                warnings.simplefilter("ignore", DeprecationWarning)
-                pid = os.fork()
-        except BaseException:
-            os.close(read)
-            os.close(write)
-            raise
-        if pid == 0:
-            _serve(write, parent, open_video)
-        os.close(write)
+        # The child decodes, sends, exits; should it fail, the parent decodes on.
+        pid, read = fork_writer(lambda write: _send_frames(write, open_video()), _PIPE_BYTES)
         self.pid, self.fd = pid, read
         self.poll = select.poll()
         self.poll.register(read, select.POLLIN)
@@ -215,27 +196,11 @@ class _Child:
 
     def close(self) -> None:
         os.close(self.fd)
-        with contextlib.suppress(ProcessLookupError):
-            os.kill(self.pid, signal.SIGKILL)
-        with contextlib.suppress(ChildProcessError):
-            os.waitpid(self.pid, 0)
+        reap(self.pid)
 
 
-def _serve(write: int, parent: int, open_video: Callable[[], VideoSource]) -> None:
-    """The child: decode, send, exit. Never returns into the parent's code."""
-    code = 1
-    try:
-        detach_child(parent, write)
-        video = open_video()
-        _send_frames(write, video)
-        code = 0
-    except BaseException:  # a broken pipe (the parent went), anything: the parent decodes on
-        pass
-    finally:
-        os._exit(code)
-
-
-def _send_frames(write: int, video: VideoSource) -> None:
+def _send_frames(write: int, video: VideoSource) -> int:
+    """The child's work: ``video``'s frames in batches, then its end or error; exit 0."""
     width, height = video.size
     batch = np.empty((max(1, _BATCH_BYTES // (width * height)), height, width), np.uint8)
     count = 0
@@ -255,6 +220,7 @@ def _send_frames(write: int, video: VideoSource) -> None:
         flush()
         message = f"{type(exc).__name__}\n{exc}".encode()
         write_all(write, _HEADER.pack(_ERROR, len(message)) + message)
-        return
+        return 0
     flush()
     write_all(write, _HEADER.pack(_END, 0))
+    return 0

@@ -24,12 +24,10 @@ never rows of other frames. Like the decoder process, it needs a regular file.
 from __future__ import annotations
 
 import contextlib
-import fcntl
 import os
 import pickle
 import signal
 import struct
-import warnings
 from collections import deque
 from collections.abc import Callable, Generator, Sequence
 from typing import Any
@@ -38,7 +36,7 @@ import numpy as np
 
 from afvnn_cli.decoder_process import core_free
 from afvnn_cli.errors import EXIT_PROCESSING, AfvnnError, VideoError, VideoTruncatedError
-from afvnn_cli.processes import detach_child, read_into, start_method, write_all
+from afvnn_cli.processes import fork_writer, read_into, reap, start_method, write_all
 from afvnn_cli.video import Frame, VideoSource
 
 #: Message kinds: a chunk (frames, then the models' pickled columns), the video's end,
@@ -103,28 +101,14 @@ class LaneChild:
                  outputs: Sequence[Sequence[str]], chunk: int) -> None:
         self.names = ",".join(getattr(m, "name", type(m).__name__) for m in models)
         self.waiting: deque[tuple[int, int, list[list[list[Any]]]]] = deque()
-        read, write = os.pipe()
-        with contextlib.suppress(OSError, AttributeError):  # Linux only; 64 KiB works too
-            fcntl.fcntl(write, fcntl.F_SETPIPE_SZ, _PIPE_BYTES)
-        parent = os.getpid()
         # Ctrl-C ignored over the fork: the child starts ignoring it, and the parent's
         # own handler (between_frames) comes back before any step.
         previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
         try:
-            with warnings.catch_warnings():
-                # Python 3.12 warns of OpenBLAS's and OpenCV's idle pools' threads;
-                # available() made sure that no Python thread holds a lock.
-                warnings.simplefilter("ignore", DeprecationWarning)
-                pid = os.fork()
-            if pid == 0:
-                _serve(parent, write, open_video, models, outputs, chunk)
-        except BaseException:
-            os.close(read)
-            os.close(write)
-            raise
+            pid, read = fork_writer(
+                lambda write: _serve(write, open_video(), models, outputs, chunk), _PIPE_BYTES)
         finally:
             signal.signal(signal.SIGINT, previous)
-        os.close(write)
         LaneChild.forked += 1
         self.pid, self.fd = pid, read
 
@@ -184,57 +168,45 @@ class LaneChild:
         with contextlib.suppress(OSError):
             os.close(self.fd)
         if self.pid:
-            with contextlib.suppress(ProcessLookupError):
-                os.kill(self.pid, signal.SIGKILL)
-            with contextlib.suppress(ChildProcessError):
-                os.waitpid(self.pid, 0)
+            reap(self.pid)
             self.pid = 0
 
 
-def _serve(parent: int, write: int, open_video: Callable[[], VideoSource],
-           models: Sequence[Any], outputs: Sequence[Sequence[str]], chunk: int) -> None:
-    """The child: decode, step, send, exit. Never returns into the parent's code."""
-    code = 1
-    try:
-        detach_child(parent, write)
-        video = open_video()
-        width, height = video.size
-        frames = np.empty((chunk, height, width), np.uint8)
-        count = 0
+def _serve(write: int, video: VideoSource, models: Sequence[Any],
+           outputs: Sequence[Sequence[str]], chunk: int) -> int:
+    """The child's work: decode, step, send; the exit code (1: a model failed)."""
+    width, height = video.size
+    frames = np.empty((chunk, height, width), np.uint8)
+    count = 0
 
-        def flush() -> bool:
-            """Send the chunk so far; False if a model failed (said to the parent)."""
-            nonlocal count
-            try:
-                answer = pickle.dumps([step_columns(m, keys, frames[:count], chunked=True)
-                                       for m, keys in zip(models, outputs, strict=True)],
-                                      pickle.HIGHEST_PROTOCOL)
-            except Exception as exc:  # the parent says it in one line and stops
-                message = f"{type(exc).__name__}: {exc}".encode()
-                write_all(write, _HEADER.pack(_FAILED, 0, len(message)), message)
-                return False
-            write_all(write, _HEADER.pack(_CHUNK, count, len(answer)), frames[:count], answer)
-            count = 0
-            return True
-
+    def flush() -> bool:
+        """Send the chunk so far; False if a model failed (said to the parent)."""
+        nonlocal count
         try:
-            for frame in video:
-                frames[count] = frame.gray
-                count += 1
-                if count == chunk and not flush():
-                    return
-        except (VideoError, VideoTruncatedError) as exc:
-            if count and not flush():
-                return
-            message = f"{type(exc).__name__}\n{exc}".encode()
-            write_all(write, _HEADER.pack(_VIDEO_ERROR, 0, len(message)), message)
-            code = 0
-            return
+            answer = pickle.dumps([step_columns(m, keys, frames[:count], chunked=True)
+                                   for m, keys in zip(models, outputs, strict=True)],
+                                  pickle.HIGHEST_PROTOCOL)
+        except Exception as exc:  # the parent says it in one line and stops
+            message = f"{type(exc).__name__}: {exc}".encode()
+            write_all(write, _HEADER.pack(_FAILED, 0, len(message)), message)
+            return False
+        write_all(write, _HEADER.pack(_CHUNK, count, len(answer)), frames[:count], answer)
+        count = 0
+        return True
+
+    try:
+        for frame in video:
+            frames[count] = frame.gray
+            count += 1
+            if count == chunk and not flush():
+                return 1
+    except (VideoError, VideoTruncatedError) as exc:
         if count and not flush():
-            return
-        write_all(write, _HEADER.pack(_END, 0, 0))
-        code = 0
-    except BaseException:  # a broken pipe (the parent went), anything: the parent reports it
-        pass
-    finally:
-        os._exit(code)
+            return 1
+        message = f"{type(exc).__name__}\n{exc}".encode()
+        write_all(write, _HEADER.pack(_VIDEO_ERROR, 0, len(message)), message)
+        return 0
+    if count and not flush():
+        return 1
+    write_all(write, _HEADER.pack(_END, 0, 0))
+    return 0

@@ -1,4 +1,5 @@
-"""Child processes that must not outlive this one, and when forking one is safe.
+"""Child processes that must not outlive this one, when forking one is safe, and a
+helper child forked to write into a pipe.
 
 Shared by the batch's process pool (:mod:`afvnn_cli.executors`), the tuner's
 evaluator, the decoder process (:mod:`afvnn_cli.decoder_process`) and the models'
@@ -9,12 +10,15 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import fcntl
 import gc
 import os
 import signal
 import sys
 import threading
 import time
+import warnings
+from collections.abc import Callable
 from typing import Any
 
 #: Anything with the buffer protocol (bytes, bytearray, a contiguous NumPy array).
@@ -65,6 +69,55 @@ def detach_child(parent: int, *keep: int) -> None:
         os.closerange(low, fd)
         low = fd + 1
     os.closerange(low, os.sysconf("SC_OPEN_MAX"))
+
+
+def fork_writer(work: Callable[[int], int], pipe_bytes: int) -> tuple[int, int]:
+    """Fork a helper child that runs ``work(write_fd)`` into a new pipe; (its pid, read end).
+
+    The child is detached (:func:`detach_child`: only the pipe's write end stays
+    open) and exits with the code ``work`` returns, or 1 if anything is raised (a
+    broken pipe: the parent went); it never returns into the parent's code. The
+    pipe holds ``pipe_bytes`` where the system lets it set that (Linux). The caller
+    must have made sure that forking is safe (:func:`start_method`).
+
+    Raises
+    ------
+    OSError
+        No pipe or no process to be had (a limit on them, memory); nothing is left open.
+    """
+    read, write = os.pipe()
+    with contextlib.suppress(OSError, AttributeError):  # Linux only; 64 KiB works too
+        fcntl.fcntl(write, fcntl.F_SETPIPE_SZ, pipe_bytes)
+    parent = os.getpid()
+    try:
+        with warnings.catch_warnings():
+            # Python 3.12 warns of the threads of OpenBLAS's and OpenCV's idle pools;
+            # start_method() made sure that no Python thread holds a lock the child needs.
+            warnings.simplefilter("ignore", DeprecationWarning)
+            pid = os.fork()
+    except BaseException:
+        os.close(read)
+        os.close(write)
+        raise
+    if pid == 0:
+        code = 1
+        try:
+            detach_child(parent, write)
+            code = work(write)
+        except BaseException:  # the parent reads the pipe's end and reports it
+            pass
+        finally:
+            os._exit(code)
+    os.close(write)
+    return pid, read
+
+
+def reap(pid: int) -> None:
+    """Kill child ``pid`` and wait for it, whether it still runs or is gone already."""
+    with contextlib.suppress(ProcessLookupError):
+        os.kill(pid, signal.SIGKILL)
+    with contextlib.suppress(ChildProcessError):
+        os.waitpid(pid, 0)
 
 
 def _watch_parent(parent: int) -> None:
