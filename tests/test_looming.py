@@ -23,6 +23,7 @@ from afvnn_cli.models.clock import NetworkClock
 from afvnn_cli.params import Params, load_params
 from afvnn_cli.pipeline import detect
 from afvnn_cli.synth.registry import render
+from afvnn_cli.synth.writer import write_video
 
 
 def _run(model: AFVNNModel, frames: list[np.ndarray], fps: float | None) -> dict[str, np.ndarray]:
@@ -167,6 +168,26 @@ def test_the_expansion_window_carries_the_gate_over_a_one_step_dip() -> None:
     assert (one_frame["expansion_index"][start:contact] < 0).any()
     first = np.flatnonzero(_run(AFVNNModel(shipped), frames, 60.0)["alarm"])[0]
     assert start - 10 <= first <= contact - 3
+
+
+def test_the_floor_and_level_let_a_small_disc_warn_a_frame_earlier(tmp_path: Path) -> None:
+    # benchmarks/approach_sensitivity.sh's default disc, encoded as a user's file would be:
+    # its sum M rises out of the codec noise (~0.001) about 8 frames before contact. A floor
+    # at that noise flattened the log's first rise and a level at 10x it held the cue back,
+    # so the alarm came 3 frames before contact; the shipped 0.0003 and 0.005 give 4.
+    stream, regions = render("ttc-looming", size=(320, 240), frames=90, fps=30.0, seed=11)
+    path = tmp_path / "disc.mp4"
+    write_video(path, stream, 30.0, (320, 240))
+    (start, contact), = regions
+    shipped = load_params("forward-camera")
+    assert (shipped.growth_floor, shipped.ttc_min_level) == (0.0003, 0.005)
+
+    def warning(params: Params) -> int:
+        alarm = detect(path, params)["alarm"].to_numpy()
+        return contact - (start - 10 + int(np.flatnonzero(alarm[start - 10:contact + 1])[0]))
+
+    assert warning(replace(shipped, growth_floor=0.001, ttc_min_level=0.01)) == 3
+    assert warning(shipped) == 4
 
 
 def test_new_options_change_nothing_while_off() -> None:

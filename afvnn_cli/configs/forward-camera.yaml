@@ -27,6 +27,11 @@
 #   ttc_expansion_window likewise: one frame's expansion index dips as an image crosses the
 #   direction blocks; averaged over 0.1 s, a ball rolling at a 60 fps camera is warned 5-6
 #   frames before contact on 9 of 9 suite seeds (1 of 9 without), real clips' outcomes equal.
+#   growth_floor 0.001 -> 0.0003 and ttc_min_level 0.01 -> 0.005 (round 6, by reasoning): the
+#   floor only keeps the log finite and the level keeps noise out, but at the codec noise and
+#   10x it they flattened and delayed a small object's first rise. No outcome changes on the
+#   24 real clips, the unseen suite seeds 4-9, the 39 entering objects or the perturbed real
+#   clips; 1-4 frames more warning on 6-12 approaches a suite seed (docs/evaluation.md).
 # Expect the cross-validated figure on footage of your own, not the training one.
 alarm_rule: time-to-contact
 medulla_response: rectified   # |m|: edges of either sign of Eq. (5)'s sum; grows as TTC^-3.5
@@ -35,8 +40,8 @@ repeat_threshold: 0.2         # a repeated frame (15 fps content in a 30 fps fil
 ttc_threshold: 0.8        # s: alarm while the estimated time to contact is at most this
 ttc_exponent: 3.5         # sum M ~ (time to contact)^-3.5 on constant-speed approaches
 growth_window: 0.3        # s: span of the least-squares slope of ln(sum M + floor)
-growth_floor: 0.001       # keeps a near-zero sum (codec noise) from reading as growth
-ttc_min_level: 0.01       # sum M at least this: more than noise
+growth_floor: 0.0003      # keeps the log of a zero sum finite; below the codec noise
+ttc_min_level: 0.005      # sum M at least this: 5x the codec noise (~0.001)
 ttc_expansion_gate: 0.0   # the block directions must point outward on balance
 ttc_expansion_window: 0.1 # s: ... on balance over the last 0.1 s, not in one frame
 ttc_flicker_gate: 0.15    # no alarm across a step of every region's brightness (a flicker)
