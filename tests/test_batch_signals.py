@@ -22,7 +22,9 @@ def _session(sid: int) -> list[int]:
             if line.split() and not line.split()[1].startswith("Z")]
 
 
-VIDEOS = 8
+# Enough that the batch outlasts a loaded machine's scheduling gaps: under load the whole
+# batch of 8 once finished between the test seeing a worker's file and its Ctrl-C.
+VIDEOS = 16
 
 
 @pytest.fixture
