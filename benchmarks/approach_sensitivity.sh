@@ -8,8 +8,10 @@
 #
 #   benchmarks/approach_sensitivity.sh [OUTDIR]     (default /tmp/afvnn-sensitivity)
 #
-# Environment: LGMD_PARAMS, an LGMD table to add a row for (e.g. the lgmd.yaml that
-# benchmarks/tune_forward_camera.sh fits); SEEDS (default "11 12 13").
+# Environment: AFVNN_PARAMS, an AFVNN table to add a column for (e.g. forward-camera with
+# growth_floor 0.001 and ttc_min_level 0.01, its values before round 6); LGMD_PARAMS, an
+# LGMD table to add a column for (e.g. the lgmd.yaml that benchmarks/tune_forward_camera.sh
+# fits); SEEDS (default "11 12 13").
 set -euo pipefail
 
 out=${1:-/tmp/afvnn-sensitivity}
@@ -48,7 +50,9 @@ for variant in "${variants[@]}"; do
   done
 done
 
-configs=("--params forward-camera" "--params table1" "--model lgmd")
+configs=("--params forward-camera")
+[ -n "${AFVNN_PARAMS:-}" ] && configs+=("--params $AFVNN_PARAMS")
+configs+=("--params table1" "--model lgmd")
 [ -n "${LGMD_PARAMS:-}" ] && configs+=("--model lgmd --lgmd-params $LGMD_PARAMS")
 for i in "${!configs[@]}"; do
   # shellcheck disable=SC2086  # a config holds several words on purpose
