@@ -107,7 +107,10 @@ def test_a_live_feed_steps_and_writes_frame_by_frame() -> None:
     model = _logged(AFVNNModel(Params(width=SIDE, height=SIDE)), events, "afvnn")
     sink = _Log(events, "afvnn")
     images = drifting_square(CHUNK_FRAMES + 3)
-    (result,) = run_live(paced(images, 100.0), [model], [[sink]], fps=FPS)
+    # Room for every frame, so that a loaded machine's stall drops none: what is tested
+    # is the order of steps and writes, not the pace (once flaky at the default depth).
+    (result,) = run_live(paced(images, 100.0), [model], [[sink]], fps=FPS,
+                         depth=len(images))
     assert len(result.rows) == CHUNK_FRAMES + 3 and result.dropped == 0
     assert events[:4] == [("step afvnn", 0), ("write afvnn", 0), ("step afvnn", 1),
                           ("write afvnn", 1)]
