@@ -155,7 +155,9 @@ def test_a_file_steps_lgmd_in_chunks_and_a_live_feed_frame_by_frame() -> None:
     (chunked,) = run_frames_multi(frames_from_arrays(frames, 25.0), [_info(model, len(frames))],
                                   [model], [[]])
     live_model = _forbid(LgmdModel(params), "step_chunk")
-    (live,) = run_live(paced(frames, 100.0), [live_model], [[]], fps=25.0)
+    # Room for every frame: a loaded machine's stall must not drop one (the pace is not
+    # what is tested).
+    (live,) = run_live(paced(frames, 100.0), [live_model], [[]], fps=25.0, depth=len(frames))
     assert live.dropped == 0
     assert chunked.rows == live.rows and len(chunked.rows) == len(frames)
 
