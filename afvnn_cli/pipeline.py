@@ -233,9 +233,9 @@ def run_frames_multi(
 class _Lane:
     """One model of a pass and where its rows go.
 
-    ``step_chunk`` is the model's own step over a chunk of frames at once, when it has
-    one (LGMD: ``LgmdModel.step_chunk``) and the pass steps in chunks; else ``None``
-    and the model steps frame by frame.
+    ``chunked``, asked for when the pass steps in chunks, holds only for a model with
+    its own step over a chunk of frames at once (LGMD: ``LgmdModel.step_chunk``);
+    any other model steps frame by frame.
     """
 
     model: Any
@@ -244,11 +244,10 @@ class _Lane:
     sinks: list[Sink]
     chunked: bool = False
     sources: list[bool] = field(init=False)
-    step_chunk: Callable[[np.ndarray], dict[str, np.ndarray]] | None = field(init=False)
 
     def __post_init__(self) -> None:
         self.sources = [getattr(sink, "wants_source", False) for sink in self.sinks]
-        self.step_chunk = getattr(self.model, "step_chunk", None) if self.chunked else None
+        self.chunked = self.chunked and hasattr(self.model, "step_chunk")
 
 
 def _chunks(frames: Iterable[Frame], size: int) -> Iterator[list[Frame]]:
@@ -285,11 +284,11 @@ def _step_chunk(lanes: Sequence[_Lane], frames: list[Frame], progress: Progress 
     times = [frame.time_s for frame in frames]
     here = lanes[:1] if child is not None else lanes
     stack = np.stack([frame.gray for frame in frames]) \
-        if any(lane.step_chunk is not None for lane in here) else None
+        if any(lane.chunked for lane in here) else None
     try:
         for lane, mine in zip(here, rows, strict=False):
             outputs = lane.keys[2:]
-            if lane.step_chunk is not None:
+            if lane.chunked:
                 # (T,) arrays -> Python scalars, a column at a time; the rows only once the
                 # model has stepped the whole chunk.
                 mine.extend(zip(indices, times, *lane_process.step_columns(
