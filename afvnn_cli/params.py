@@ -167,6 +167,19 @@ class Params(ParamTable):
         "that brightened or darkened every region of the view (a 4x4 grid) by more than this "
         "fraction (a flicker, a light switched, an exposure step: a step, not a growth); 0 "
         "switches the gate off", lo=0, hi=1, hi_open=True)
+    ttc_local_threshold: float = _p(
+        0.0, "alarm_rule 'time-to-contact': also alarm while one direction block's own sum M "
+        "gives a time to contact of at most this, seconds, and the medulla's directions "
+        "around the block point outward (ttc_local_expansion_gate); 0 switches this block "
+        "cue off", lo=0, hi=60)
+    ttc_local_expansion_gate: float = _p(
+        0.65, "the block cue's gate: the medulla's directions within ttc_local_radius cells "
+        "of the block's centre of activity must point away from it by more than this "
+        "(mean outward cosine, [-1, 1], averaged over ttc_expansion_window)", lo=-1, hi=1,
+        hi_open=True)
+    ttc_local_radius: float = _p(
+        6.0, "the block cue's neighbourhood: medulla cells either way of the block's centre "
+        "of activity", lo=0.5, hi=1000)
     ttc_persist: float = _p(
         0.1, "alarm_rule 'time-to-contact': the cue must hold this long, seconds (at "
         "least 1 frame)", lo=0, hi=10)

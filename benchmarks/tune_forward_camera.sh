@@ -5,7 +5,7 @@
 #   benchmarks/tune_forward_camera.sh [OUTDIR]        (default /tmp/afvnn-tune)
 #
 # Environment: AFVNN_REAL_CLIPS (default ../shared/data/real-clips beside the repository),
-# TRIALS (40), JOBS (2). About 10 min on 2 cores (2 s a trial for AFVNN, 0.5 s for LGMD,
+# TRIALS (40), JOBS (2). About 11 min on 2 cores (3.3 s a trial for AFVNN, 0.5 s for LGMD,
 # on the 24 real clips plus the 55-clip suite). The real clips are read in place, never copied.
 set -euo pipefail
 
@@ -21,13 +21,17 @@ rm -rf "$out/suite-all"
 afvnn synth "$out/suite-all" --suite all --seed 1 --quiet
 
 cat > "$out/space-forward-camera.yaml" <<'YAML'
-search: [ttc_threshold, ttc_min_level, growth_window, growth_floor, ttc_expansion_gate, ttc_persist]
+search: [ttc_threshold, ttc_min_level, growth_window, growth_floor, ttc_expansion_gate, ttc_persist,
+         ttc_local_threshold, ttc_local_expansion_gate, ttc_local_radius]
 ttc_threshold: {low: 0.2, high: 3.0, log: true}
 ttc_min_level: {low: 0.001, high: 2.0, log: true}
 growth_window: [0.1, 0.6]
 growth_floor: {low: 0.0001, high: 0.5, log: true}
 ttc_expansion_gate: [-1.0, 0.6]
 ttc_persist: [0.0, 0.3]
+ttc_local_threshold: [0.0, 1.0]
+ttc_local_expansion_gate: [0.3, 0.9]
+ttc_local_radius: [3.0, 10.0]
 YAML
 
 # Same clips and seed, so the same folds for both models.

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from helpers import looming_frames
 
+from afvnn_cli.avcdm.direction import block_centres, local_expansion
 from afvnn_cli.avcdm.looming import (
     NO_CONTACT,
     GrowthRate,
@@ -21,7 +22,7 @@ from afvnn_cli.avcdm.looming import (
 from afvnn_cli.models.afvnn import AFVNNModel
 from afvnn_cli.models.clock import NetworkClock
 from afvnn_cli.params import Params, load_params
-from afvnn_cli.pipeline import detect
+from afvnn_cli.pipeline import detect, run
 from afvnn_cli.synth.registry import render
 from afvnn_cli.synth.writer import write_video
 
@@ -161,7 +162,8 @@ def test_the_expansion_window_carries_the_gate_over_a_one_step_dip() -> None:
     stream, regions = render("ttc-ground", size=(320, 240), frames=180, fps=60.0, seed=3)
     frames = [cv2.resize(f, (128, 128), interpolation=cv2.INTER_AREA) for f in stream]
     (start, contact), = regions
-    shipped = load_params("forward-camera")
+    # The whole view's cue alone: the block cue has an expansion gate of its own.
+    shipped = replace(load_params("forward-camera"), ttc_local_threshold=0.0)
     assert shipped.ttc_expansion_window == 0.1
     one_frame = _run(AFVNNModel(replace(shipped, ttc_expansion_window=0.0)), frames, 60.0)
     assert not one_frame["alarm"][:contact + 1].any()
@@ -181,13 +183,16 @@ def test_the_floor_and_level_let_a_small_disc_warn_a_frame_earlier(tmp_path: Pat
     (start, contact), = regions
     shipped = load_params("forward-camera")
     assert (shipped.growth_floor, shipped.ttc_min_level) == (0.0003, 0.005)
+    whole_view = replace(shipped, ttc_local_threshold=0.0)  # the whole view's cue alone
 
     def warning(params: Params) -> int:
         alarm = detect(path, params)["alarm"].to_numpy()
         return contact - (start - 10 + int(np.flatnonzero(alarm[start - 10:contact + 1])[0]))
 
-    assert warning(replace(shipped, growth_floor=0.001, ttc_min_level=0.01)) == 3
-    assert warning(shipped) == 4
+    assert warning(replace(whole_view, growth_floor=0.001, ttc_min_level=0.01)) == 3
+    assert warning(whole_view) == 4
+    # The disc's own block, with 1/16 of the texture's noise, rises a frame earlier still.
+    assert warning(shipped) == 5
 
 
 def test_new_options_change_nothing_while_off() -> None:
@@ -197,7 +202,8 @@ def test_new_options_change_nothing_while_off() -> None:
     moved = Params(ttc_threshold=5.0, ttc_exponent=1.0, growth_window=1.0, growth_floor=1.0,
                    ttc_min_level=0.0, ttc_expansion_gate=-1.0, ttc_persist=0.0, ttc_border_gate=0.3,
                    ttc_flicker_gate=0.1, ttc_expansion_window=0.5, reference_fps=60.0,
-                   network_rate="reference")
+                   network_rate="reference", ttc_local_threshold=0.5,
+                   ttc_local_expansion_gate=0.0, ttc_local_radius=3.0)
     other = _run(AFVNNModel(moved), frames, 25.0)
     assert AFVNNModel(moved).debug_columns == AFVNNModel(Params()).debug_columns
     assert base.keys() == other.keys()
@@ -270,3 +276,94 @@ def test_repeated_frames_hold_the_network() -> None:
     once = _run(AFVNNModel(P), frames, 30.0)
     twice = _run(AFVNNModel(P), repeated, 60.0)
     assert np.allclose(twice["medulla_sum"][::2], once["medulla_sum"])
+
+
+def _direct_local_expansion(m2: np.ndarray, M: np.ndarray, radius: float) -> np.ndarray:
+    """local_expansion by its definition, one block and one cell at a time."""
+    R, S = M.shape
+    out = []
+    for r0, c0 in block_centres(R, S):
+        cells = [(r, c) for r in range(int(r0) - 4, int(r0) + 4)
+                 for c in range(int(c0) - 4, int(c0) + 4)]
+        mass = sum(M[r, c] for r, c in cells)
+        if mass == 0:
+            out.append(0.0)
+            continue
+        cy = sum(M[r, c] * r for r, c in cells) / mass
+        cx = sum(M[r, c] * c for r, c in cells) / mass
+        radial = size = 0.0
+        for r in range(R):
+            for c in range(S):
+                dx, dy = c - cx, cy - r
+                if abs(dx) <= radius and abs(dy) <= radius:
+                    dist = np.hypot(dx, dy) or 1.0
+                    radial += (m2[0, r, c] * dx + m2[1, r, c] * dy) / dist
+                    size += np.hypot(m2[0, r, c], m2[1, r, c])
+        out.append(radial / size if size > 0 else 0.0)
+    return np.array(out)
+
+
+def test_local_expansion_is_its_definition() -> None:
+    rng = np.random.default_rng(5)
+    M = rng.random((2, 32, 32))
+    M[1, :, :12] = 0.0  # silent blocks give 0
+    m2 = rng.standard_normal((2, 2, 32, 32))
+    got = local_expansion(m2, M, 4.5)
+    for i in range(2):
+        assert np.allclose(got[i], _direct_local_expansion(m2[i], M[i], 4.5), atol=1e-12)
+    assert got[1, 0] == 0.0 and np.all(np.abs(got) <= 1.0)
+
+
+def test_local_expansion_reads_a_translation_as_neither_way() -> None:
+    M = np.zeros((1, 32, 32))
+    M[0, 14:18, 14:18] = 1.0  # centred on the middle offset block's centre
+    right = np.zeros((1, 2, 32, 32))
+    right[0, 0] = 1.0  # every cell moving right
+    assert abs(local_expansion(right, M, 6)[0, 20]) < 1e-12
+
+
+def _street_obstacle(tmp_path: Path) -> tuple[Path, int, int]:
+    # The approach suite's ego_obstacle at 30 fps: a pedestrian-sized box ahead of a camera
+    # moving at 12 m/s, closing at 15 m/s.
+    stream, regions = render("ego-approach", size=(320, 240), frames=90, fps=30.0, seed=4)
+    path = tmp_path / "ego_obstacle.mp4"
+    write_video(path, stream, 30.0, (320, 240))
+    (start, contact), = regions
+    return path, start, contact
+
+
+def test_the_block_cue_warns_the_obstacle_ahead_of_a_moving_camera(tmp_path: Path) -> None:
+    # The street's own sum M halves while the obstacle grows, so the whole view's slope
+    # stays flat until contact (docs/evaluation.md); the obstacle's block grows, and the
+    # directions around it point outward.
+    path, start, contact = _street_obstacle(tmp_path)
+    shipped = load_params("forward-camera")
+    assert shipped.ttc_local_threshold == 0.5
+
+    def warning(params: Params) -> int | None:
+        alarm = detect(path, params)["alarm"].to_numpy()
+        hits = np.flatnonzero(alarm[start - 10:contact + 1])
+        return None if len(hits) == 0 else contact - (start - 10 + int(hits[0]))
+
+    assert warning(replace(shipped, ttc_local_threshold=0.0)) == 0
+    assert warning(shipped) >= 3
+
+
+def test_the_block_cue_adds_no_alarm_where_nothing_looms() -> None:
+    shipped = load_params("forward-camera")
+    for video in ("receding.mp4", "static_noise.mp4"):
+        df = run(REPO / "sample_videos" / video, shipped).table
+        assert not df["alarm"].any(), video
+        ttc = df["block_time_to_contact"].to_numpy()
+        assert np.all(np.isfinite(ttc)) and np.all(ttc > shipped.ttc_local_threshold), video
+
+
+def test_the_block_cue_changes_nothing_while_off() -> None:
+    frames = looming_frames(n=40, contact=36)
+    off = replace(load_params("forward-camera"), ttc_local_threshold=0.0)
+    moved = replace(off, ttc_local_expansion_gate=-0.5, ttc_local_radius=2.0)
+    a, b = _run(AFVNNModel(off), frames, 25.0), _run(AFVNNModel(moved), frames, 25.0)
+    assert "block_time_to_contact" not in a
+    assert AFVNNModel(off).debug_columns == AFVNNModel(moved).debug_columns
+    for key in a:
+        assert np.array_equal(a[key], b[key]), key

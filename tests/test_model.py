@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from helpers import bar_frames, ground_approach_frames, looming_frames, run_model
 
-from afvnn_cli.params import Params
+from afvnn_cli.params import Params, load_params
 from afvnn_cli.regions import regions_from_flags
 
 LITERAL = Params().replace(correlator_sign=1, lobula_input="difference",
@@ -29,8 +29,10 @@ def _inputs() -> dict[str, list[np.ndarray]]:
 
 @pytest.mark.parametrize("params", [Params(), LITERAL,
                                     Params().replace(medulla_response="rectified"),
-                                    Params().replace(shunting="literal")],
-                         ids=["default", "literal", "rectified", "literal-shunting"])
+                                    Params().replace(shunting="literal"),
+                                    load_params("forward-camera")],
+                         ids=["default", "literal", "rectified", "literal-shunting",
+                              "forward-camera"])
 @pytest.mark.parametrize("name", ["random", "flicker", "noise", "checker"])
 def test_outputs_finite_and_potential_within_B_P(name, params):
     with warnings.catch_warnings():
@@ -110,16 +112,19 @@ def test_literal_reading_misses_the_approach():
     assert not out["alarm"].any()
 
 
-def test_batched_step_equals_independent_streams():
+@pytest.mark.parametrize("params", [Params(), load_params("forward-camera")],
+                         ids=["default", "forward-camera"])
+def test_batched_step_equals_independent_streams(params):
     from afvnn_cli.models.afvnn import AFVNNModel
 
     a, b = ground_approach_frames(seed=0), bar_frames(30, n=60)
-    batched = AFVNNModel(batch=2)
+    batched = AFVNNModel(params, batch=2)
     rows = [batched.step(np.stack([fa, fb])) for fa, fb in zip(a, b, strict=True)]
     for i, frames in enumerate((a, b)):
-        single = run_model(frames)
+        single = run_model(frames, params)
         for key in single:
-            np.testing.assert_allclose([r[key][i] for r in rows], single[key], rtol=0,
+            # rtol: a time to contact n / g magnifies the last bits of a small growth rate.
+            np.testing.assert_allclose([r[key][i] for r in rows], single[key], rtol=1e-9,
                                        atol=1e-12, err_msg=key)
 
 

@@ -121,6 +121,90 @@ def expansion_index(X: np.ndarray, centres: np.ndarray) -> np.ndarray:
     return np.where(total > 0, radial.sum(axis=-1) / safe, 0.0)
 
 
+@functools.lru_cache(maxsize=8)
+def _neighbourhoods(R: int, S: int, radius: float) -> tuple[np.ndarray, ...]:
+    """For :func:`local_expansion`: per block of :func:`block_sums`, its cells and the cells
+    that can lie within ``radius`` of a centre inside it.
+
+    Returns ``(members, rows, cols, near, near_rows, near_cols)``: ``members`` the
+    ``(blocks, R * S)`` 0/1 rows of the blocks, ``rows``/``cols`` each cell's position,
+    ``near`` ``(blocks, K)`` cell indices padded with ``R * S`` (a cell with no motion,
+    placed too far away to count) and their positions.
+    """
+    (rp, ro), (cp, co) = _tilings(R), _tilings(S)
+    members = np.concatenate([np.einsum("ir,js->ijrs", rp, cp).reshape(-1, R * S),
+                              np.einsum("ir,js->ijrs", ro, co).reshape(-1, R * S)])
+    rows, cols = np.divmod(np.arange(R * S, dtype=np.float64), S)
+    lists = []
+    for block in members.astype(bool):
+        r, c = rows[block], cols[block]
+        lists.append(np.flatnonzero((rows >= r.min() - radius) & (rows <= r.max() + radius)
+                                    & (cols >= c.min() - radius) & (cols <= c.max() + radius)))
+    near = np.full((len(lists), max(map(len, lists))), R * S)
+    for i, cells in enumerate(lists):
+        near[i, :len(cells)] = cells
+    far = np.r_[rows, 1e9], np.r_[cols, 1e9]
+    return members, rows, cols, near, far[0][near], far[1][near]
+
+
+def local_expansion(m2: np.ndarray, M: np.ndarray, radius: float) -> np.ndarray:
+    """How much the medulla's directions point away from each block's own centre (ours).
+
+    Not in the paper. An approaching object's image expands about itself, so around it
+    the direction potentials of Eq. (12) point outward on every side; a texture flowing
+    past a moving camera, a translating object or a shaking view point one way in any
+    small neighbourhood. For each block of :func:`block_sums`, ``c`` is the centre of
+    the medulla output ``M`` inside it and the index is
+    ``sum_k (m2_k . r_k) / sum_k |m2_k|`` over the cells ``k`` at most ``radius`` cells
+    from ``c`` along either axis, ``r_k`` the unit vector from ``c`` to cell ``k`` (v
+    upward): in ``[-1, 1]``, +1 for a pure expansion about ``c``, near 0 for a
+    translation.
+
+    Parameters
+    ----------
+    m2
+        ``(m2h, m2v)`` of Eq. (12), shape ``(B, 2, R, S)``.
+    M
+        Medulla output of Eq. (6), shape ``(B, R, S)``, the weights of the centres.
+    radius
+        Half-side of the neighbourhood, in medulla cells.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(B, blocks)``; 0 where a block or its neighbourhood is silent.
+
+    Examples
+    --------
+    >>> rows, cols = np.mgrid[0:32, 0:32] + 0.5  # about the grid's centre, (16, 16)
+    >>> m2 = np.stack([cols - 16, 16 - rows])[None]  # pointing away from it (v up)
+    >>> M = np.zeros((1, 32, 32)); M[0, 15:17, 15:17] = 1.0
+    >>> bool(abs(local_expansion(m2, M, 6)[0, -5] - 1.0) < 1e-12)  # the central offset block
+    True
+    >>> bool(abs(local_expansion(-m2, M, 6)[0, -5] + 1.0) < 1e-12)  # contraction
+    True
+    """
+    B, R, S = M.shape
+    members, rows, cols, near, near_rows, near_cols = _neighbourhoods(R, S, float(radius))
+    weights = M.reshape(B, -1).astype(np.float64)
+    mass = weights @ members.T  # (B, blocks)
+    safe = np.where(mass > 0, mass, 1.0)
+    cy = (weights * rows) @ members.T / safe
+    cx = (weights * cols) @ members.T / safe
+    h, v = np.concatenate([m2.reshape(B, 2, -1), np.zeros((B, 2, 1))], axis=-1).transpose(1, 0, 2)
+    w = np.hypot(h, v)[:, near]  # (B, blocks, K)
+    h, v = h[:, near], v[:, near]
+    dx = near_cols - cx[..., None]
+    dy = cy[..., None] - near_rows  # rows grow downward, v upward
+    inside = (np.abs(dx) <= radius) & (np.abs(dy) <= radius)
+    dist = np.hypot(dx, dy)
+    dist[dist == 0] = 1.0
+    radial = (inside * (h * dx + v * dy) / dist).sum(axis=-1)
+    size = (inside * w).sum(axis=-1)
+    active = (mass > 0) & (size > 0)
+    return np.where(active, radial / np.where(active, size, 1.0), 0.0)
+
+
 class DirectionBlocks:
     """Eq. (13), (14): one shunting neuron pair ``(X_lobh, X_lobv)`` per block.
 

@@ -19,6 +19,8 @@ import math
 
 import numpy as np
 
+from afvnn_cli.avcdm.direction import block_sums, local_expansion
+
 
 def window_frames(seconds: float, fps: float, least: int = 1) -> int:
     """Frames needed to cover ``seconds`` at ``fps`` (rounded up), at least ``least``."""
@@ -107,3 +109,72 @@ class RecentValues:
         self._next = (self._next + 1) % len(self._values)
         self._seen = min(self._seen + 1, len(self._values))
         return self._values[:self._seen]
+
+
+class BlockLooming:
+    """The time-to-contact cue on each direction block's own sum M (ours, not in the paper).
+
+    The whole view's ``sum M`` holds whatever else moves: a street flowing past a moving
+    camera, whose own sum rises and falls as much as an obstacle grows, or sensor noise
+    spread over every cell. One block of :func:`~afvnn_cli.avcdm.direction.block_sums`
+    holds a small object's image with 1/16 of that background. A block's sum grows as
+    an object there looms, but also as a texture enters it; so the block counts only
+    while the medulla's directions around its centre of activity point outward
+    (:func:`~afvnn_cli.avcdm.direction.local_expansion`, averaged over
+    ``expansion_frames``), as they do about an expanding image and not in a flow.
+
+    A frame is alarmed once some block has given a time to contact of at most
+    ``threshold`` seconds, with its sum at least ``level`` and its expansion above
+    ``gate``, for ``persist_frames`` frames in a row (not necessarily the same block).
+
+    Parameters
+    ----------
+    span, fps, floor
+        Of each block's :class:`GrowthRate`; ``floor`` and ``level`` are for one block.
+    level, threshold, exponent, gate, radius
+        As above; ``exponent`` is ``n`` of :func:`time_to_contact`.
+    expansion_frames, persist_frames
+        Frames the expansion is averaged over, and frames the cue must hold.
+    batch, blocks
+        Streams, and blocks per stream.
+    """
+
+    def __init__(self, *, span: int, fps: float, floor: float, level: float, threshold: float,
+                 exponent: float, gate: float, radius: float, expansion_frames: int,
+                 persist_frames: int, batch: int, blocks: int):
+        self.level, self.threshold, self.exponent = level, threshold, exponent
+        self.gate, self.radius = gate, radius
+        self.batch, self.blocks = batch, blocks
+        self.growth = GrowthRate(span, fps, floor, batch * blocks)
+        self.expansion = RecentValues(expansion_frames, batch * blocks)
+        self.persistence = Persistence(persist_frames, batch)
+
+    def step(self, M: np.ndarray, m2: np.ndarray, primed: bool,
+             allowed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Feed one network output per stream.
+
+        Parameters
+        ----------
+        M, m2
+            Medulla output ``(B, R, S)`` and direction potentials ``(B, 2, R, S)``.
+        primed
+            Whether the network's output measures motion yet (its priming steps are
+            zero by construction and are not fed to the growth slope).
+        allowed
+            ``(B,)``: False where another gate (a flicker) refuses the frame.
+
+        Returns
+        -------
+        alarm, least
+            ``(B,)``: the cue's alarm, and the least time to contact over the blocks
+            that pass the level and the expansion gate (:data:`NO_CONTACT` if none).
+        """
+        sums = block_sums(M.astype(np.float64))  # (B, blocks)
+        g = (self.growth.step(sums.ravel()) if primed
+             else np.zeros(self.batch * self.blocks)).reshape(sums.shape)
+        expansion = self.expansion.step(local_expansion(m2, M, self.radius).ravel())
+        outward = expansion.mean(axis=0).reshape(sums.shape) > self.gate
+        ttc = np.where((sums >= self.level) & outward, time_to_contact(g, self.exponent),
+                       NO_CONTACT)
+        least = ttc.min(axis=1)
+        return self.persistence.step((least <= self.threshold) & allowed), least

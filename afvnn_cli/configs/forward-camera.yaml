@@ -32,6 +32,19 @@
 #   10x it they flattened and delayed a small object's first rise. No outcome changes on the
 #   24 real clips, the unseen suite seeds 4-9, the 39 entering objects or the perturbed real
 #   clips; 1-4 frames more warning on 6-12 approaches a suite seed (docs/evaluation.md).
+#   ttc_local_threshold (round 7): the same cue on each direction block's own sum M, counted
+#   only while the medulla's directions around the block point outward from it (an image
+#   expanding about itself, not a flow; docs/model.md, "The block cue"). A block holds an
+#   object with 1/16 of the background the whole view's sum adds. The gate 0.65 and the
+#   radius 6 cells sit on a plateau of a 75-point grid (24 real clips, seed-4 suite); 3-fold
+#   cross-validation by clip picks the threshold 0.5 s in 10 of 15 folds (5 fold seeds; held
+#   out real 10-11/12 hit, 0/12 alarmed); afvnn tune over the three values, with the folds of
+#   benchmarks/tune_forward_camera.sh, keeps them on all clips and scores 0.822 held out (real
+#   11/12 hit, 1/12 alarmed; 0.848 as shipped). It only ever adds warning: real 11/12 (9 >= 3 frames
+#   early) at 0/12, against 10/12 (9) at 0/12 without it; the street obstacle (ego_obstacle)
+#   warned 5-10 frames before contact on 11 of 12 clips of the unseen seeds 4-9 (at contact
+#   without); no negative alarmed more in the suites, the 39 entering objects or the
+#   perturbed real clips.
 # Expect the cross-validated figure on footage of your own, not the training one.
 alarm_rule: time-to-contact
 medulla_response: rectified   # |m|: edges of either sign of Eq. (5)'s sum; grows as TTC^-3.5
@@ -46,3 +59,6 @@ ttc_expansion_gate: 0.0   # the block directions must point outward on balance
 ttc_expansion_window: 0.1 # s: ... on balance over the last 0.1 s, not in one frame
 ttc_flicker_gate: 0.15    # no alarm across a step of every region's brightness (a flicker)
 ttc_persist: 0.1          # s the cue must hold
+ttc_local_threshold: 0.5  # s: also alarm on one block's own time to contact ...
+ttc_local_expansion_gate: 0.65  # ... while the directions around it point outward
+ttc_local_radius: 6       # cells either way of the block's centre of activity

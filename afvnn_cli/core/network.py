@@ -32,8 +32,8 @@ from afvnn_cli.params import Params
 class NetworkOutput(NamedTuple):
     """What one AFVNN step produces, per stream (leading batch axis ``B``).
 
-    ``m2`` is a view of the stepper's own buffer, overwritten by the next step;
-    the other arrays are new every step.
+    ``m2`` and ``medulla`` are views of the stepper's own buffers, overwritten by the
+    next step; the other arrays are new every step.
 
     Attributes
     ----------
@@ -46,12 +46,15 @@ class NetworkOutput(NamedTuple):
         ``sum_pq M_pq`` of Eq. (6), shape ``(B,)``.
     m2
         Direction potentials ``(m2h, m2v)`` of Eq. (12), shape ``(B, 2, 2m, 2n)``.
+    medulla
+        ``M_pq`` of Eq. (6), shape ``(B, 2m, 2n)``.
     """
 
     membrane_potential: np.ndarray
     lobula_drive: np.ndarray
     medulla_sum: np.ndarray
     m2: np.ndarray
+    medulla: np.ndarray
 
 
 class _Front:
@@ -171,7 +174,7 @@ class AFVNN:
         self._y_lob = shunting_step(self._y_lob, drive, P.A_P, P.B_P, P.dt, P.shunting)  # Eq. (7)
         self._first = False
         self.steps += 1
-        return NetworkOutput(self._y_lob, drive, self._total_prev, b.m2)
+        return NetworkOutput(self._y_lob, drive, self._total_prev, b.m2, M)
 
     def _buffers(self, shape: tuple[int, ...]) -> _Buffers:
         if len(shape) != 3 or shape[0] != self.batch:

@@ -12,6 +12,7 @@ from afvnn_cli.avcdm.direction import (
     expansion_index,
 )
 from afvnn_cli.avcdm.looming import (
+    BlockLooming,
     GrowthRate,
     Persistence,
     RecentValues,
@@ -54,6 +55,8 @@ class AFVNNModel:
 
     #: Per-frame values of alarm_rule 'time-to-contact', for MCAP; only when it is on.
     looming_columns = ("growth_rate", "time_to_contact", "expansion_index")
+    #: ... and of its block cue (ttc_local_threshold > 0).
+    block_columns = ("block_time_to_contact",)
 
     def __init__(self, params: Params | None = None, batch: int = 1):
         self.params = params or Params()
@@ -62,6 +65,8 @@ class AFVNNModel:
         self.rule = AlarmRule(self.params.alarm_rule)
         if self.rule is AlarmRule.TIME_TO_CONTACT:
             self.debug_columns = (*type(self).debug_columns, *self.looming_columns)
+            if self.params.ttc_local_threshold > 0:
+                self.debug_columns = (*self.debug_columns, *self.block_columns)
         self.reset()
 
     def set_frame_rate(self, fps: float | None) -> None:
@@ -100,6 +105,21 @@ class AFVNNModel:
                                              self.batch)
         self._regions: np.ndarray | None = None
         self.persistence = Persistence(window_frames(P.ttc_persist, fps), self.batch)
+        self.blocks = (self._block_cue(span, fps) if self.rule is AlarmRule.TIME_TO_CONTACT
+                       and P.ttc_local_threshold > 0 else None)
+
+    def _block_cue(self, span: int, fps: float) -> BlockLooming:
+        P = self.params
+        R, S = P.height // 4, P.width // 4  # medulla cells (Eq. 5: 3x3 LMCs of 6/8 the retina)
+        # The floor and level are the whole view's; an 8x8-cell block holds 64 of its cells.
+        share = 64 / (R * S)
+        return BlockLooming(
+            span=span, fps=fps, floor=P.growth_floor * share, level=P.ttc_min_level * share,
+            threshold=P.ttc_local_threshold, exponent=P.ttc_exponent,
+            gate=P.ttc_local_expansion_gate, radius=P.ttc_local_radius,
+            expansion_frames=window_frames(P.ttc_expansion_window, fps),
+            persist_frames=window_frames(P.ttc_persist, fps), batch=self.batch,
+            blocks=len(block_centres(R, S)))
 
     def step(self, frames: np.ndarray) -> dict[str, np.ndarray]:
         """One frame per stream, ``(B, H, W)``, to the record of each stream."""
@@ -129,9 +149,14 @@ class AFVNNModel:
             if P.ttc_border_gate > 0:
                 i_t &= border_margin(self.direction.potentials, centres,
                                      out.m2.shape[-2:]) >= P.ttc_border_gate
-            if P.ttc_flicker_gate > 0:
-                i_t &= self._brightness_step(frames) <= P.ttc_flicker_gate
-            alarm = self.persistence.step(i_t)
+            steady = (self._brightness_step(frames) <= P.ttc_flicker_gate
+                      if P.ttc_flicker_gate > 0 else np.ones(self.batch, dtype=bool))
+            alarm = self.persistence.step(i_t & steady)
+            if self.blocks is not None:
+                block_alarm, block_ttc = self.blocks.step(
+                    out.medulla, out.m2,
+                    self.network.steps > PRIMING_STEPS, steady)
+                alarm = alarm | block_alarm
         else:
             alarm = collision_alarm(i_d, i_p, self.rule, i_e)
         drive = out.lobula_drive
@@ -153,6 +178,8 @@ class AFVNNModel:
         }
         if self.rule is AlarmRule.TIME_TO_CONTACT:
             record.update(growth_rate=g, time_to_contact=ttc, expansion_index=expansion)
+            if self.blocks is not None:
+                record.update(block_time_to_contact=block_ttc)
         return record
 
     def _brightness_step(self, frames: np.ndarray) -> np.ndarray:
