@@ -367,6 +367,33 @@ def load_params(path: str | Path | None, cls: type[Any] = Params) -> Any:
         raise ParamError(f"{path}: {exc}") from None
 
 
+class _RepeatedKey(yaml.YAMLError):
+    def __init__(self, key: Any, line: int):
+        super().__init__(f"key {key!r} given twice")
+        self.key, self.line = key, line
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that refuses a mapping giving one key twice.
+
+    PyYAML keeps the last value without a word; in a parameter table the first one is
+    then silently ignored, which is never what was meant.
+    """
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        seen: set[Any] = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            try:
+                repeated = key in seen
+                seen.add(key)
+            except TypeError:  # an unhashable key: PyYAML's own error follows
+                continue
+            if repeated:
+                raise _RepeatedKey(key, key_node.start_mark.line + 1)
+        return super().construct_mapping(node, deep=deep)
+
+
 def read_yaml(path: Path, what: str) -> Any:
     """The YAML document in ``path`` (None when empty); ``what`` names the file in errors.
 
@@ -382,7 +409,10 @@ def read_yaml(path: Path, what: str) -> Any:
     except UnicodeDecodeError:
         raise ParamError(f"cannot read {what} {path}: not UTF-8 text") from None
     try:
-        return yaml.safe_load(text)
+        return yaml.load(text, Loader=_UniqueKeyLoader)  # a SafeLoader: no arbitrary objects
+    except _RepeatedKey as exc:
+        raise ParamError(f"{path}: {show(exc.key)} given twice (again at line {exc.line})"
+                         ) from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""

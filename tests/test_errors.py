@@ -298,6 +298,7 @@ def test_container_without_fps_gives_time_as_frame_index(clip: Path, tmp_path: P
         ("- 1\n- 2\n", "expected a mapping of parameter names to values"),
         ("0.3\n", "expected a mapping of parameter names to values"),
         ("tau: [\n", "not valid YAML at line 2"),
+        ("tau: 0.3\nl: 5\ntau: 0.2\n", "'tau' given twice (again at line 3)"),
         ("gamma: 1\n", "unknown parameter 'gamma' (see 'afvnn params show')"),
         ("tau: big\n", "parameter 'tau': expected a number, got 'big'"),
         ("l: 2.5\n", "parameter 'l': expected an integer, got 2.5"),
