@@ -113,6 +113,7 @@ CASES: dict[str, Case] = {
     "empty file (or only comments)": _params("# nothing\n"),
     "not a mapping (a list, a number)": _params("- 1\n- 2\n"),
     "not YAML": _params("tau: [\n"),
+    "a key given twice": _params("tau: 0.3\ntau: 0.2\n"),
     "unknown key": _params("gamma: 1\n"),
     "wrong type": _params("tau: big\n"),
     "out of range": _params("tau: 0.6\n"),
