@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import shlex
 import subprocess
 import sys
@@ -26,6 +25,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+from hits import tally
 
 HERE = Path(__file__).resolve().parent
 Change = Callable[[np.ndarray], np.ndarray]
@@ -105,19 +105,7 @@ def score(folder: Path, config: str, report: Path) -> str:
     subprocess.run([sys.executable, "-m", "afvnn_cli", "batch", str(folder), "--labels",
                     str(folder / "labels.csv"), *shlex.split(config), "--tolerance", "10",
                     "--quiet", "--json", str(report)], check=True, stdout=subprocess.DEVNULL)
-    hits = early = alarmed = positives = negatives = 0
-    for video in json.loads(report.read_text())["videos"]:
-        (model,) = video["models"].values()
-        metrics = model["metrics"]
-        if video["truth"]:
-            positives += 1
-            latency = metrics["regions"][0]["latency_frames"]
-            hits += latency is not None
-            early += latency is not None and latency >= 3
-        else:
-            negatives += 1
-            alarmed += bool(metrics["alarmed"])
-    return f"{hits}/{positives} ({early}) at {alarmed}/{negatives}"
+    return str(tally(report))
 
 
 def main() -> None:
