@@ -105,3 +105,14 @@ def test_params_cli_lgmd_table():
     # an LGMD file is not an AFVNN table
     bad = runner.invoke(cli, ["params", "validate", str(CONFIGS / "lgmd.yaml")])
     assert bad.exit_code == 2 and "unknown parameter" in bad.output
+
+
+def test_a_key_given_twice_is_refused_but_a_merge_may_override(tmp_path):
+    f = tmp_path / "p.yaml"
+    f.write_text("tau: 0.3\nl: 5\ntau: 0.2\n")
+    with pytest.raises(ParamError, match=r"'tau' given twice \(again at line 3\)"):
+        load_params(f)
+    # YAML's merge key: the keys given beside it override the merged ones, as YAML says.
+    f.write_text("<<: {tau: 0.3, l: 4}\ntau: 0.2\n")
+    p = load_params(f)
+    assert (p.tau, p.l) == (0.2, 4)
