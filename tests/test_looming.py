@@ -243,9 +243,12 @@ def test_forward_camera_config_warns_before_contact(video: str, start: int,
 
 @pytest.mark.parametrize("video", ["receding.mp4", "static_noise.mp4"])
 def test_forward_camera_config_is_quiet_on_receding_and_static(video: str) -> None:
-    df = detect(REPO / "sample_videos" / video, load_params(REPO / "afvnn_cli" / "configs" /
-                                                            "forward-camera.yaml"))
+    shipped = load_params(REPO / "afvnn_cli" / "configs" / "forward-camera.yaml")
+    df = run(REPO / "sample_videos" / video, shipped).table
     assert len(df) > 50 and not df["alarm"].any()
+    # Nothing looms, so no block's time to contact comes near the block cue's threshold.
+    ttc = df["block_time_to_contact"].to_numpy()
+    assert np.all(np.isfinite(ttc)) and np.all(ttc > shipped.ttc_local_threshold)
 
 
 def test_network_clock_steps_every_kth_frame_and_skips_repeats() -> None:
@@ -347,15 +350,6 @@ def test_the_block_cue_warns_the_obstacle_ahead_of_a_moving_camera(tmp_path: Pat
 
     assert warning(replace(shipped, ttc_local_threshold=0.0)) == 0
     assert warning(shipped) >= 3
-
-
-def test_the_block_cue_adds_no_alarm_where_nothing_looms() -> None:
-    shipped = load_params("forward-camera")
-    for video in ("receding.mp4", "static_noise.mp4"):
-        df = run(REPO / "sample_videos" / video, shipped).table
-        assert not df["alarm"].any(), video
-        ttc = df["block_time_to_contact"].to_numpy()
-        assert np.all(np.isfinite(ttc)) and np.all(ttc > shipped.ttc_local_threshold), video
 
 
 def test_the_block_cue_changes_nothing_while_off() -> None:
