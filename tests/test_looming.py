@@ -66,6 +66,24 @@ def test_negative_sums_read_as_zero_and_no_growth_means_no_contact() -> None:
     assert ttc.tolist() == [NO_CONTACT, NO_CONTACT, 0.5]
 
 
+def test_time_to_contact_keeps_the_cap_for_a_subnormal_exponent() -> None:
+    # n / NO_CONTACT underflows to 0 here; a floor of 0 would divide by zero (CI, stop 24).
+    tiny = float(np.nextafter(0.0, 1.0))
+    with np.errstate(divide="raise", over="raise", invalid="raise"):
+        ttc = time_to_contact(np.array([0.0, -1.0, 1e-300, 2.0]), tiny)
+    assert ttc[:2].tolist() == [NO_CONTACT, NO_CONTACT]
+    assert 0 < ttc[2] <= NO_CONTACT and ttc[3] <= tiny
+    assert time_to_contact(np.array([7.0], np.float32), 3.5).dtype == np.float32
+
+
+def test_growth_rate_stays_finite_when_its_floor_underflows() -> None:
+    # The block cue scales growth_floor by 64/1024: a subnormal floor becomes 0 (CI, stop 24).
+    g = GrowthRate(3, 30.0, float(np.nextafter(0.0, 1.0)) * 0.0625)
+    with np.errstate(divide="raise", invalid="raise"):
+        rates = [float(g.step(np.array([0.0]))[0]) for _ in range(4)]
+    assert np.allclose(rates, 0.0, atol=1e-9)  # a constant log, whatever its value
+
+
 def test_persistence_counts_consecutive_frames() -> None:
     p = Persistence(3)
     seq = [1, 1, 0, 1, 1, 1, 1, 0]

@@ -53,7 +53,8 @@ class GrowthRate:
         # Oldest first in the ring's logical order; the weights of an LS slope.
         self._weights = t / (t @ t) * fps
         self._logs = np.zeros((span, batch))
-        self._floor = floor
+        # A subnormal floor scaled to a block's share underflows to 0, and log(0) is -inf.
+        self._floor = max(floor, np.finfo(np.float64).tiny)
         self._seen = 0
 
     def step(self, medulla_sum: np.ndarray) -> np.ndarray:
@@ -73,7 +74,13 @@ NO_CONTACT = 1000.0
 
 def time_to_contact(g: np.ndarray, exponent: float) -> np.ndarray:
     """``n / g`` in seconds, at most :data:`NO_CONTACT` (also where ``g <= 0``)."""
-    return exponent / np.maximum(g, exponent / NO_CONTACT)
+    # Divide only where the quotient is below the cap: ``n / NO_CONTACT`` underflows to 0
+    # for a subnormal n, and dividing by that floor would give inf, not the cap.
+    g = np.asarray(g)
+    approaching = g * NO_CONTACT > exponent
+    out = np.full(g.shape, NO_CONTACT, dtype=np.result_type(g, np.float32))
+    np.divide(exponent, g, out=out, where=approaching)
+    return out
 
 
 class Persistence:
