@@ -193,6 +193,10 @@ class Params(ParamTable):
         "frame", "When Eq. (1)-(14) step: every 'frame' (the paper), or at 'reference' = "
         "reference_fps (every round(fps / reference_fps)-th frame), outputs held between",
         choices=("frame", "reference"))
+    retina_pool_below_fps: float = _p(
+        0.0, "Below this frame rate, each photoreceptor of Eq. (1) pools 2 x 2 pixels, so "
+        "that an image crosses as few medulla cells per frame as at twice the rate "
+        "(docs/model.md); 0: never", lo=0, hi=1000)
     repeat_threshold: float = _p(
         0.0, "Skip a frame whose mean |difference| from the last frame the network saw is "
         "below this, gray levels 0-255 (a repeated frame); 0: never", lo=0, hi=255)
@@ -221,6 +225,12 @@ class Params(ParamTable):
                 raise ParamError(
                     f"parameter '{key}': must be a multiple of 32, got {getattr(p, key)}"
                 )
+        if p.retina_pool_below_fps > 0 and (p.width % 64 or p.height % 64):
+            raise ParamError(
+                "parameter 'retina_pool_below_fps': the pooled retina must be a multiple of "
+                f"32, so width and height must be multiples of 64 (got {p.width}x{p.height}; "
+                "retina_pool_below_fps: 0 keeps the full retina at every frame rate)"
+            )
         if abs(sum(sum(r) for r in p.w_uv)) < 1e-12:
             raise ParamError("parameter 'w_uv': the weights must not sum to zero")
 

@@ -4,7 +4,9 @@ Each of the 24 real clips (``../shared/data/real-clips``, research use only: the
 go to OUTDIR, never into the repository) is re-encoded as mp4v, then changed one way at
 a time: half the resolution, contrast x 0.6, Gaussian noise of std 4 gray levels, and a
 lower frame rate (every n-th frame kept, n = round(fps / 15) or round(fps / 10): 30 fps
-becomes 15 or 10, 25 becomes 12.5, 20 becomes 20 or 10). Labels follow the frames. Each version is
+becomes 15 or 10, 25 becomes 12.5, 20 becomes 20 or 10), either as it is or averaged over
+the n frames it stands for, as a slower camera whose shutter stays open for the whole
+frame time would blur the motion. Labels follow the frames. Each version is
 scored by ``afvnn batch --tolerance 10`` as docs/evaluation.md scores the originals:
 collisions hit (an alarm from 10 frames before the labelled region up to contact), how
 many >= 3 frames before contact, and negatives alarmed. About 3 min here:
@@ -56,16 +58,22 @@ def _every(fps: float, target: float) -> int:
     return max(1, round(fps / target))
 
 
-def variants(seed: int) -> dict[str, tuple[Change, float | None]]:
-    """Name -> (frame change, target fps or None for the clip's own)."""
-    return {"re-encoded": (_keep, None), "half resolution": (_half, None),
-            "contrast x 0.6": (_contrast, None),
-            "noise std 4": (_noise(np.random.default_rng(seed)), None),
-            "~15 fps": (_keep, 15.0), "~10 fps": (_keep, 10.0)}
+def variants(seed: int) -> dict[str, tuple[Change, float | None, bool]]:
+    """Name -> (frame change, target fps or None for the clip's own, frames averaged)."""
+    return {"re-encoded": (_keep, None, False), "half resolution": (_half, None, False),
+            "contrast x 0.6": (_contrast, None, False),
+            "noise std 4": (_noise(np.random.default_rng(seed)), None, False),
+            "~15 fps": (_keep, 15.0, False), "~10 fps": (_keep, 10.0, False),
+            "~15 fps, exposure": (_keep, 15.0, True),
+            "~10 fps, exposure": (_keep, 10.0, True)}
 
 
-def render(real: Path, out: Path, change: Change, target: float | None) -> None:
-    """The real clips changed by ``change`` (and thinned to ``target`` fps) into ``out``."""
+def render(real: Path, out: Path, change: Change, target: float | None,
+           average: bool = False) -> None:
+    """The real clips changed by ``change`` into ``out``, thinned to ``target`` fps.
+
+    With ``average``, each kept frame is the mean of the frames it stands for.
+    """
     out.mkdir(parents=True, exist_ok=True)
     with open(real / "labels.csv", newline="") as fh:
         rows = list(csv.reader(fh))
@@ -77,14 +85,20 @@ def render(real: Path, out: Path, change: Change, target: float | None) -> None:
         fps = cap.get(cv2.CAP_PROP_FPS)
         every = 1 if target is None else _every(fps, target)
         name = Path(row[0]).stem + ".mp4"
-        writer, index = None, 0
+        writer, index, group = None, 0, []
         while True:
             ok, frame = cap.read()
             if not ok:
                 break
             index += 1
-            if (index - 1) % every:
+            group.append(frame.astype(np.float32))
+            if average and len(group) < every:
                 continue
+            if not average and (index - 1) % every:
+                group.clear()
+                continue
+            frame = np.rint(np.mean(group, axis=0)).astype(np.uint8)
+            group.clear()
             frame = change(frame)
             if writer is None:
                 writer = cv2.VideoWriter(str(out / name), cv2.VideoWriter_fourcc(*"mp4v"),
@@ -127,9 +141,9 @@ def main() -> None:
     print("| as shared | " + " | ".join(
         score(args.real, c, args.out / f"shared.{i}.json") for i, c in enumerate(configs))
         + " |")
-    for name, (change, target) in variants(args.seed).items():
-        folder = args.out / name.replace(" ", "_").replace("~", "")
-        render(args.real, folder, change, target)
+    for name, (change, target, average) in variants(args.seed).items():
+        folder = args.out / name.replace(" ", "_").replace("~", "").replace(",", "")
+        render(args.real, folder, change, target, average)
         cells = [score(folder, c, args.out / f"{folder.name}.{i}.json")
                  for i, c in enumerate(configs)]
         print(f"| {name} | " + " | ".join(cells) + " |", flush=True)

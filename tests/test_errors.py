@@ -310,6 +310,10 @@ def test_container_without_fps_gives_time_as_frame_index(clip: Path, tmp_path: P
         ("width: 100\n", "parameter 'width': must be a multiple of 32, got 100"),
         ("S_p: 3\n", "parameter 'N_p': must be <= S_p (3), got 5"),
         ("lambda: 0.2\n", "parameter 'lambda': lambda*l must be < 1 (got 0.2*5 = 1)"),
+        ("retina_pool_below_fps: 20\nwidth: 96\n",
+         "parameter 'retina_pool_below_fps': the pooled retina must be a multiple of 32, so "
+         "width and height must be multiples of 64 (got 96x128; retina_pool_below_fps: 0 "
+         "keeps the full retina at every frame rate)"),
     ],
 )
 def test_bad_parameter_file(clip: Path, tmp_path: Path, text: str, message: str) -> None:

@@ -19,6 +19,7 @@ from afvnn_cli.avcdm.looming import (
     time_to_contact,
     window_frames,
 )
+from afvnn_cli.frame_cache import load_frames
 from afvnn_cli.models.afvnn import AFVNNModel
 from afvnn_cli.models.clock import NetworkClock
 from afvnn_cli.params import Params, load_params
@@ -267,6 +268,47 @@ def test_forward_camera_config_is_quiet_on_receding_and_static(video: str) -> No
     # Nothing looms, so no block's time to contact comes near the block cue's threshold.
     ttc = df["block_time_to_contact"].to_numpy()
     assert np.all(np.isfinite(ttc)) and np.all(ttc > shipped.ttc_local_threshold)
+
+
+@pytest.mark.parametrize(("video", "contact"), [("car_approach.mp4", 71),
+                                              ("ground_approach.mp4", 71),
+                                              ("receding.mp4", None), ("static_noise.mp4", None)])
+def test_forward_camera_at_half_the_frame_rate(video: str, contact: int | None) -> None:
+    # The 25 fps samples thinned to 12.5 fps: below retina_pool_below_fps, so the shipped
+    # table runs a 64 x 64 retina (16 x 16 medulla cells, 5 direction blocks).
+    params = load_params(REPO / "afvnn_cli" / "configs" / "forward-camera.yaml")
+    clip = load_frames(REPO / "sample_videos" / video)
+    assert clip.fps is not None and clip.fps / 2 < params.retina_pool_below_fps
+    df = run(clip.frames[::2], params, fps=clip.fps / 2).table
+    alarms = 2 * np.flatnonzero(df["alarm"].to_numpy())  # in the original's frames
+    assert np.all(np.isfinite(df["block_time_to_contact"]))
+    if contact is None:
+        assert len(df) == 40 and len(alarms) == 0
+    else:
+        assert len(alarms) and contact - 20 <= alarms[0] <= contact - 6  # >= 3 of its frames
+
+
+def test_the_pooled_retina_is_a_64_retina_fed_the_2x2_means() -> None:
+    frames = looming_frames(n=40, contact=36)
+    shipped = load_params(REPO / "afvnn_cli" / "configs" / "forward-camera.yaml")
+    assert shipped.retina_pool_below_fps == 20.0
+    pooled = _run(AFVNNModel(shipped), frames, 15.0)
+    # By hand: the mean of each 2 x 2 pixels, into a model built at 64 x 64 without pooling.
+    means = [f.reshape(64, 2, 64, 2).mean(axis=(1, 3)) for f in frames]
+    small = replace(shipped, width=64, height=64, retina_pool_below_fps=0.0)
+    by_hand = _run(AFVNNModel(small), means, 15.0)
+    assert pooled.keys() == by_hand.keys()
+    for key in pooled:
+        assert np.array_equal(pooled[key], by_hand[key]), key
+    assert pooled["alarm"].any()  # the looming disc is still seen
+    # At 20 fps and above the retina is the full one: exactly the table without the option.
+    full = replace(shipped, retina_pool_below_fps=0.0)
+    for fps in (20.0, 30.0):
+        on, off = _run(AFVNNModel(shipped), frames, fps), _run(AFVNNModel(full), frames, fps)
+        for key in on:
+            assert np.array_equal(on[key], off[key]), (fps, key)
+    assert not np.array_equal(pooled["medulla_sum"], _run(AFVNNModel(full), frames, 15.0)[
+        "medulla_sum"])
 
 
 def test_network_clock_steps_every_kth_frame_and_skips_repeats() -> None:

@@ -66,6 +66,8 @@ def tables(draw: st.DrawFn, cls: type[ParamTable], size: int) -> Any:
         values["N_p"] = draw(st.integers(1, values["S_p"]))
         if abs(sum(map(sum, values["w_uv"]))) < 1e-6:
             values["w_uv"][1][1] += 1.0
+        if size % 64:  # the pooled retina must stay a multiple of 32
+            values["retina_pool_below_fps"] = 0.0
     if cls is LgmdParams:
         values["n_sp"] = draw(st.integers(1, values["n_ts"]))
     return cls(**values)

@@ -45,11 +45,19 @@
 #   warned 5-10 frames before contact on 11 of 12 clips of the unseen seeds 4-9 (at contact
 #   without); no negative alarmed more in the suites, the 39 entering objects or the
 #   perturbed real clips.
+#   retina_pool_below_fps (round 8, by reasoning, one value tried): the correlators are tuned
+#   in cells per frame, so below 20 fps each photoreceptor pools 2x2 pixels (a 64x64 retina)
+#   and an image crosses as few cells per frame as at 30 fps. It changes nothing at 20 fps and
+#   more, so none of the figures above; on the real clips at ~15 fps (frames averaged, as a
+#   slow camera's shutter blurs) 10/12 (8) hit at 2/12 alarmed, against 4/12 (4) at 3/12
+#   (docs/evaluation.md, "Slow video"). Small objects are warned later there: at 15 fps a
+#   small disc 2-3 frames before contact instead of 6-7.
 # Expect the cross-validated figure on footage of your own, not the training one.
 alarm_rule: time-to-contact
 medulla_response: rectified   # |m|: edges of either sign of Eq. (5)'s sum; grows as TTC^-3.5
 network_rate: reference       # the network steps at reference_fps (30): 60 fps video reads as 30
 repeat_threshold: 0.2         # a repeated frame (15 fps content in a 30 fps file) is skipped
+retina_pool_below_fps: 20     # below 20 fps each photoreceptor pools 2x2 pixels (a 64x64 retina)
 ttc_threshold: 0.8        # s: alarm while the estimated time to contact is at most this
 ttc_exponent: 3.5         # sum M ~ (time to contact)^-3.5 on constant-speed approaches
 growth_window: 0.3        # s: span of the least-squares slope of ln(sum M + floor)

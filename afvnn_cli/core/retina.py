@@ -16,6 +16,34 @@ def luminance_gain(scale: str) -> float:
     return 1.0 / 255.0 if scale == "unit" else 1.0
 
 
+def pool_photoreceptors(frames: np.ndarray, k: int) -> np.ndarray:
+    """Each photoreceptor the mean of ``k x k`` pixels (ours, ``retina_pool_below_fps``).
+
+    The correlators of Eq. (5) compare neighbouring cells one frame apart, so their tuning
+    is in cells per frame: at half the frame rate an image moves twice as many cells per
+    step. Pooling ``k x k`` pixels divides that by ``k``.
+
+    Parameters
+    ----------
+    frames
+        Shape ``(B, H, W)``, ``H`` and ``W`` multiples of ``k``.
+    k
+        Pixels per side of a photoreceptor.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(B, H // k, W // k)``, float64.
+
+    Examples
+    --------
+    >>> pool_photoreceptors(np.arange(16, dtype=np.uint8).reshape(1, 4, 4), 2).tolist()
+    [[[2.5, 4.5], [10.5, 12.5]]]
+    """
+    B, H, W = frames.shape
+    return frames.reshape(B, H // k, k, W // k, k).mean(axis=(2, 4))
+
+
 def region_means(frames: np.ndarray, grid: int = 4) -> np.ndarray:
     """Mean brightness of each cell of a ``grid x grid`` tiling, per stream (ours).
 

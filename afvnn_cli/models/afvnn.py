@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from afvnn_cli.avcdm.alarm import AlarmRule, SpikeWindow, collision_alarm, direction_indicator
@@ -22,7 +24,7 @@ from afvnn_cli.avcdm.looming import (
 )
 from afvnn_cli.avcdm.spiking import AdaptiveThreshold
 from afvnn_cli.core.network import AFVNN, PRIMING_STEPS, NetworkOutput
-from afvnn_cli.core.retina import region_means, shared_change
+from afvnn_cli.core.retina import pool_photoreceptors, region_means, shared_change
 from afvnn_cli.models.base import PlotStyle, check_frames
 from afvnn_cli.models.clock import NetworkClock
 from afvnn_cli.params import Params
@@ -90,7 +92,10 @@ class AFVNNModel:
             # the history weights keep their shape (and lambda*l < 1 still holds).
             l, S_p, N_p = (window_frames(n / P.reference_fps, fps) for n in (l, S_p, N_p))
             lam = P.lam * P.l / l
-        self.network = AFVNN(P, self.batch)
+        # Slow video: a coarser retina keeps an image's cells per frame (retina_pool_below_fps).
+        self.pool = 2 if fps < P.retina_pool_below_fps else 1
+        self.network = AFVNN(replace(P, width=P.width // self.pool, height=P.height // self.pool,
+                                     retina_pool_below_fps=0.0), self.batch)
         every = max(1, round(fps / P.reference_fps)) if P.network_rate == "reference" else 1
         self.clock = NetworkClock(every, P.repeat_threshold)
         self._out: NetworkOutput | None = None
@@ -110,7 +115,8 @@ class AFVNNModel:
 
     def _block_cue(self, span: int, fps: float) -> BlockLooming:
         P = self.params
-        R, S = P.height // 4, P.width // 4  # medulla cells (Eq. 5: 3x3 LMCs of 6/8 the retina)
+        # Medulla cells of the network's retina (Eq. 5: 3x3 LMCs of 6/8 the retina).
+        R, S = P.height // 4 // self.pool, P.width // 4 // self.pool
         # The floor and level are the whole view's; an 8x8-cell block holds 64 of its cells.
         share = 64 / (R * S)
         return BlockLooming(
@@ -125,7 +131,8 @@ class AFVNNModel:
         """One frame per stream, ``(B, H, W)``, to the record of each stream."""
         check_frames(frames, self.frame_size, self.batch, self.name)
         if self.clock.ticks(frames) or self._out is None:
-            self._out = self.network.step(frames)
+            self._out = self.network.step(
+                frames if self.pool == 1 else pool_photoreceptors(frames, self.pool))
         out = self._out
         y = out.membrane_potential
         sigma, spike, y_hat, y_bar = self.threshold.step(y)  # Eq. (8)-(10)
