@@ -12,6 +12,7 @@ from helpers import ground_approach_frames, write_video
 from afvnn_cli.cli.main import cli
 from afvnn_cli.layers import LAMINA_GAIN, layer_images, to_8bit
 from afvnn_cli.models.afvnn import AFVNNModel
+from afvnn_cli.params import load_params
 
 
 def test_fixed_mapping_by_hand() -> None:
@@ -36,6 +37,19 @@ def test_layers_after_a_step_and_a_static_scene_is_mid_gray() -> None:
     assert np.array_equal(moving["lamina"], to_8bit(x, LAMINA_GAIN))
     assert moving["lamina"].std() > 1 and moving["direction"].shape == (256, 256, 3)
     assert moving["direction"].any()
+
+
+def test_layers_show_the_pooled_retina_of_slow_video() -> None:
+    # forward-camera below retina_pool_below_fps: the network runs on 2 x 2 pooled pixels.
+    model = AFVNNModel(load_params("forward-camera"))
+    model.set_frame_rate(12.5)
+    frames = ground_approach_frames(50)
+    for f in frames[:45]:
+        model.step(f[None])
+    moving = layer_images(model, frames[44])
+    assert np.array_equal(moving["retina"], frames[44])  # the model's input, 128 x 128
+    assert moving["lamina"].shape == (48, 48) and moving["medulla"].shape == (16, 16)
+    assert moving["direction"].shape == (128, 128, 3)
 
 
 def test_layers_command(tmp_path: Path) -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import click
 
 from afvnn_cli.atomic import atomic_write, check_writable
+from afvnn_cli.avcdm.direction import block_centres
 from afvnn_cli.cli.model_options import model_options
 from afvnn_cli.errors import VideoError
 from afvnn_cli.layers import layer_images
@@ -13,7 +14,7 @@ from afvnn_cli.models.afvnn import AFVNNModel
 from afvnn_cli.video import VideoSource
 
 TITLES = {"retina": "retina (input, gray level)", "lamina": "lamina: LMC x, 128 + 127x",
-          "medulla": "medulla: M, 128 + 508M", "direction": "direction: 25 blocks (X_lobh, X_lobv)"}
+          "medulla": "medulla: M, 128 + 508M", "direction": "direction: {} blocks (X_lobh, X_lobv)"}
 
 
 @click.command()
@@ -30,6 +31,7 @@ def layers(source: str, model_names: list[str], tables: dict, frame_index: int,
     (model,) = build_models(["afvnn"], tables)
     assert isinstance(model, AFVNNModel)
     video = VideoSource(source, model.frame_size)
+    model.set_frame_rate(video.fps)  # the network detect runs: its clock, its retina
     images = None
     for frame in video:
         model.step(frame.gray[None])
@@ -39,6 +41,7 @@ def layers(source: str, model_names: list[str], tables: dict, frame_index: int,
     video.close()
     if images is None:
         raise VideoError(f"{video.name} has no frame {frame_index}")
+    blocks = len(block_centres(*images["medulla"].shape))
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -49,7 +52,7 @@ def layers(source: str, model_names: list[str], tables: dict, frame_index: int,
             ax.imshow(image[:, :, ::-1], interpolation="nearest")
         else:
             ax.imshow(image, cmap="gray", vmin=0, vmax=255, interpolation="nearest")
-        ax.set_title(TITLES[name], fontsize=9)
+        ax.set_title(TITLES[name].format(blocks), fontsize=9)
         ax.set_axis_off()
     fig.suptitle(f"{video.name}, frame {frame_index}", fontsize=10)
     with atomic_write(png_path, "wb") as f:
