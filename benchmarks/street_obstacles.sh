@@ -11,11 +11,13 @@
 #   benchmarks/street_obstacles.sh [OUTDIR]        (default /tmp/afvnn-street)
 #
 # Environment: CONFIGS, the batch options of each configuration, ';'-separated (default
-# "--params forward-camera;--params forward-camera --set ttc_local_threshold=0").
+# "--params forward-camera;--params forward-camera --set ttc_local_threshold=0"); FPS, the
+# frame rate of the clips (default 30; the 3 s and the scoring stay the same).
 set -euo pipefail
 
 out=${1:-/tmp/afvnn-street}
 IFS=';' read -r -a configs <<< "${CONFIGS:---params forward-camera;--params forward-camera --set ttc_local_threshold=0}"
+fps=${FPS:-30}
 rm -rf "$out/clips"
 mkdir -p "$out/clips"
 
@@ -41,7 +43,7 @@ for seed in 21 22; do
     sets=()
     for kv in "${words[@]:2}"; do sets+=(--set "$kv"); done
     afvnn synth "$out/clips" -s "${words[1]}" --name "${words[0]}__s$seed" --seed "$seed" \
-      --size 320x240 --fps 30 --frames 90 "${sets[@]}" --quiet
+      --size 320x240 --fps "$fps" --frames $((3 * fps)) "${sets[@]}" --quiet
   done
 done
 

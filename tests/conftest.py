@@ -2,12 +2,19 @@
 
 from __future__ import annotations
 
+import signal
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
 import pytest
 from helpers import REAL_CLIPS, batch_folder, write_video
+
+# A run started in the background of a shell without job control ('cmd &') inherits SIGINT
+# ignored, and so would every afvnn it starts: the Ctrl-C tests would see no Ctrl-C. A
+# Python handler, unlike SIG_IGN, is reset to the default at exec, so the children get it too.
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture
