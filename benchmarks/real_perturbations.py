@@ -91,14 +91,14 @@ def render(real: Path, out: Path, change: Change, target: float | None,
             if not ok:
                 break
             index += 1
-            group.append(frame.astype(np.float32))
-            if average and len(group) < every:
-                continue
-            if not average and (index - 1) % every:
+            if average:
+                group.append(frame.astype(np.float32))
+                if len(group) < every:
+                    continue
+                frame = np.rint(np.mean(group, axis=0)).astype(np.uint8)
                 group.clear()
+            elif (index - 1) % every:
                 continue
-            frame = np.rint(np.mean(group, axis=0)).astype(np.uint8)
-            group.clear()
             frame = change(frame)
             if writer is None:
                 writer = cv2.VideoWriter(str(out / name), cv2.VideoWriter_fourcc(*"mp4v"),

@@ -94,8 +94,9 @@ class AFVNNModel:
             lam = P.lam * P.l / l
         # Slow video: a coarser retina keeps an image's cells per frame (retina_pool_below_fps).
         self.pool = 2 if fps < P.retina_pool_below_fps else 1
-        self.network = AFVNN(replace(P, width=P.width // self.pool, height=P.height // self.pool,
-                                     retina_pool_below_fps=0.0), self.batch)
+        retina = replace(P, width=P.width // self.pool, height=P.height // self.pool,
+                         retina_pool_below_fps=0.0)
+        self.network = AFVNN(retina, self.batch)
         every = max(1, round(fps / P.reference_fps)) if P.network_rate == "reference" else 1
         self.clock = NetworkClock(every, P.repeat_threshold)
         self._out: NetworkOutput | None = None
@@ -110,13 +111,13 @@ class AFVNNModel:
                                              self.batch)
         self._regions: np.ndarray | None = None
         self.persistence = Persistence(window_frames(P.ttc_persist, fps), self.batch)
-        self.blocks = (self._block_cue(span, fps) if self.rule is AlarmRule.TIME_TO_CONTACT
+        self.blocks = (self._block_cue(span, fps, retina) if self.rule is AlarmRule.TIME_TO_CONTACT
                        and P.ttc_local_threshold > 0 else None)
 
-    def _block_cue(self, span: int, fps: float) -> BlockLooming:
+    def _block_cue(self, span: int, fps: float, retina: Params) -> BlockLooming:
         P = self.params
         # Medulla cells of the network's retina (Eq. 5: 3x3 LMCs of 6/8 the retina).
-        R, S = P.height // 4 // self.pool, P.width // 4 // self.pool
+        R, S = retina.height // 4, retina.width // 4
         # The floor and level are the whole view's; an 8x8-cell block holds 64 of its cells.
         share = 64 / (R * S)
         return BlockLooming(
