@@ -208,6 +208,13 @@ def test_run_models_decodes_small_frames_in_a_child(tmp_path: Path,
             super().__init__(*args, **kwargs)  # type: ignore[arg-type]
             here_too.append(self)
 
+        def frames(self, images: Iterable[np.ndarray]) -> Generator[Frame, None, None]:
+            # Slower than any child: on a loaded machine the parent could otherwise
+            # decode all 150 frames before the forked child has started.
+            for frame in super().frames(images):
+                time.sleep(0.02)
+                yield frame
+
     class Spy(AFVNNModel):
         def step(self, frames: np.ndarray) -> dict[str, np.ndarray]:
             children.append(len(_children()))
