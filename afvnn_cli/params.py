@@ -197,6 +197,11 @@ class Params(ParamTable):
         0.0, "Below this frame rate, each photoreceptor of Eq. (1) pools 2 x 2 pixels, so "
         "that an image crosses as few medulla cells per frame as at twice the rate "
         "(docs/model.md); 0: never", lo=0, hi=1000)
+    retina_pool_rate: str = _p(
+        "fps", "The rate retina_pool_below_fps is compared with: the source's 'fps', or the "
+        "rate the network 'steps' at while the scene moves (frames skipped by repeat_threshold "
+        "do not count: 15 fps content in a 30 fps file steps at 15), judged on its first "
+        "steps", choices=("fps", "steps"))
     repeat_threshold: float = _p(
         0.0, "Skip a frame whose mean |difference| from the last frame the network saw is "
         "below this, gray levels 0-255 (a repeated frame); 0: never", lo=0, hi=255)

@@ -3,8 +3,12 @@
 The AFVNN model alone (no decoding) steps the same 300 random 128x128 frames, one stream,
 with ``table1``, with ``forward-camera`` without its block cue (``ttc_local_threshold: 0``)
 and with it, at 30 fps, and ``forward-camera`` told 15 fps (below ``retina_pool_below_fps``,
-so on a 64x64 retina), interleaved over ``--repeats`` rounds so that the machine's load
-falls on all four alike. Prints the median milliseconds per frame and the ratios to ``table1``::
+so on a 64x64 retina). Then ``forward-camera`` on the frames each shown twice at 30 fps
+(15 fps content: pooled once its step rate is known, ``retina_pool_rate: steps``), and on
+300 frames of a still, noiseless view, where that rate never comes and the pooled twin
+runs throughout, beside ``retina_pool_rate: fps`` on the same view. All interleaved over
+``--repeats`` rounds so that the machine's load falls on all alike. Prints the median
+milliseconds per frame and the ratios to ``table1``::
 
     python benchmarks/cue_cost.py [--repeats 7]
 """
@@ -37,15 +41,22 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=7)
     args = ap.parse_args()
     frames = np.random.default_rng(0).integers(0, 256, (300, 1, 128, 128), dtype=np.uint8)
+    doubled = frames[np.arange(len(frames)) // 2]
+    still = np.full_like(frames, 128)
     shipped = load_params("forward-camera")
-    configs = {"table1": (load_params("table1"), 30.0),
-               "forward-camera, no block cue": (replace(shipped, ttc_local_threshold=0.0), 30.0),
-               "forward-camera": (shipped, 30.0),
-               "forward-camera at 15 fps (64x64 retina)": (shipped, 15.0)}
+    configs = {"table1": (load_params("table1"), 30.0, frames),
+               "forward-camera, no block cue": (replace(shipped, ttc_local_threshold=0.0), 30.0,
+                                                frames),
+               "forward-camera": (shipped, 30.0, frames),
+               "forward-camera at 15 fps (64x64 retina)": (shipped, 15.0, frames),
+               "forward-camera, 15 fps content in 30 fps": (shipped, 30.0, doubled),
+               "forward-camera, still view (twin throughout)": (shipped, 30.0, still),
+               "forward-camera, still view, retina_pool_rate fps": (
+                   replace(shipped, retina_pool_rate="fps"), 30.0, still)}
     times: dict[str, list[float]] = {name: [] for name in configs}
     for _ in range(args.repeats):
-        for name, (params, fps) in configs.items():
-            times[name].append(per_frame(params, fps, frames))
+        for name, (params, fps, stream) in configs.items():
+            times[name].append(per_frame(params, fps, stream))
     base = statistics.median(times["table1"])
     print("| configuration | ms per frame (median) | x table1 |")
     print("|---|---|---|")

@@ -6,13 +6,17 @@ a time: half the resolution, contrast x 0.6, Gaussian noise of std 4 gray levels
 lower frame rate (every n-th frame kept, n = round(fps / 15) or round(fps / 10): 30 fps
 becomes 15 or 10, 25 becomes 12.5, 20 becomes 20 or 10), either as it is or averaged over
 the n frames it stands for, as a slower camera whose shutter stays open for the whole
-frame time would blur the motion. Labels follow the frames. Each version is
+frame time would blur the motion, or written back at the source's rate with each kept
+frame repeated n times (15 or 10 fps content in the source's file, as a rate conversion
+for the web leaves it; re-encoded, so the repeats differ by the codec's noise). Labels
+follow the frames. Each version is
 scored by ``afvnn batch --tolerance 10`` as docs/evaluation.md scores the originals:
 collisions hit (an alarm from 10 frames before the labelled region up to contact), how
 many >= 3 frames before contact, and negatives alarmed. About 3 min here:
 
     python benchmarks/real_perturbations.py [--real DIR] [--out OUTDIR]
                                             [--config "--params forward-camera" ...]
+                                            [--variant NAME ...]
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ import subprocess
 import sys
 from collections.abc import Callable
 from pathlib import Path
+from typing import Literal
 
 import cv2
 import numpy as np
@@ -31,6 +36,9 @@ from hits import tally
 
 HERE = Path(__file__).resolve().parent
 Change = Callable[[np.ndarray], np.ndarray]
+#: How a lower rate is made of the source's frames: every n-th kept, the n averaged, or
+#: every n-th kept and repeated n times at the source's rate.
+Thinning = Literal["drop", "average", "repeat"]
 
 
 def _keep(frame: np.ndarray) -> np.ndarray:
@@ -58,21 +66,24 @@ def _every(fps: float, target: float) -> int:
     return max(1, round(fps / target))
 
 
-def variants(seed: int) -> dict[str, tuple[Change, float | None, bool]]:
-    """Name -> (frame change, target fps or None for the clip's own, frames averaged)."""
-    return {"re-encoded": (_keep, None, False), "half resolution": (_half, None, False),
-            "contrast x 0.6": (_contrast, None, False),
-            "noise std 4": (_noise(np.random.default_rng(seed)), None, False),
-            "~15 fps": (_keep, 15.0, False), "~10 fps": (_keep, 10.0, False),
-            "~15 fps, exposure": (_keep, 15.0, True),
-            "~10 fps, exposure": (_keep, 10.0, True)}
+def variants(seed: int) -> dict[str, tuple[Change, float | None, Thinning]]:
+    """Name -> (frame change, target fps or None for the clip's own, how it is thinned)."""
+    return {"re-encoded": (_keep, None, "drop"), "half resolution": (_half, None, "drop"),
+            "contrast x 0.6": (_contrast, None, "drop"),
+            "noise std 4": (_noise(np.random.default_rng(seed)), None, "drop"),
+            "~15 fps": (_keep, 15.0, "drop"), "~10 fps": (_keep, 10.0, "drop"),
+            "~15 fps, exposure": (_keep, 15.0, "average"),
+            "~10 fps, exposure": (_keep, 10.0, "average"),
+            "~15 fps content, repeated": (_keep, 15.0, "repeat"),
+            "~10 fps content, repeated": (_keep, 10.0, "repeat")}
 
 
 def render(real: Path, out: Path, change: Change, target: float | None,
-           average: bool = False) -> None:
+           thinning: Thinning = "drop") -> None:
     """The real clips changed by ``change`` into ``out``, thinned to ``target`` fps.
 
-    With ``average``, each kept frame is the mean of the frames it stands for.
+    ``thinning`` says how (:data:`Thinning`); with "repeat" the file keeps the source's
+    frames and rate, and so do the labels.
     """
     out.mkdir(parents=True, exist_ok=True)
     with open(real / "labels.csv", newline="") as fh:
@@ -84,32 +95,40 @@ def render(real: Path, out: Path, change: Change, target: float | None,
         cap = cv2.VideoCapture(str(real / row[0]))
         fps = cap.get(cv2.CAP_PROP_FPS)
         every = 1 if target is None else _every(fps, target)
+        shrink = 1 if thinning == "repeat" else every  # source frames per written frame
         name = Path(row[0]).stem + ".mp4"
         writer, index, group = None, 0, []
+        held: np.ndarray | None = None
         while True:
             ok, frame = cap.read()
             if not ok:
                 break
             index += 1
-            if average:
+            if thinning == "average":
                 group.append(frame.astype(np.float32))
                 if len(group) < every:
                     continue
                 frame = np.rint(np.mean(group, axis=0)).astype(np.uint8)
                 group.clear()
             elif (index - 1) % every:
-                continue
-            frame = change(frame)
+                if thinning == "drop" or held is None:
+                    continue
+                frame = held
+            else:
+                held = frame = change(frame)
+            if thinning == "average":
+                frame = change(frame)
             if writer is None:
                 writer = cv2.VideoWriter(str(out / name), cv2.VideoWriter_fourcc(*"mp4v"),
-                                         fps / every, (frame.shape[1], frame.shape[0]))
+                                         fps / shrink, (frame.shape[1], frame.shape[0]))
             writer.write(frame)
         cap.release()
         if writer is not None:
             writer.release()
         row = [name, *row[1:]]
         if row[start]:
-            row[start], row[end] = str(int(row[start]) // every), str(int(row[end]) // every)
+            row[start], row[end] = (str(int(row[start]) // shrink),
+                                    str(int(row[end]) // shrink))
         labels.append(row)
     with open(out / "labels.csv", "w", newline="") as fh:
         csv.writer(fh).writerows([header, *labels])
@@ -131,6 +150,8 @@ def main() -> None:
                         help="batch options of a configuration (repeatable; default: "
                         "--params forward-camera, and --model lgmd)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the noise")
+    parser.add_argument("--variant", action="append", metavar="NAME",
+                        help="only this version (repeatable; default: all of them)")
     args = parser.parse_args()
     if not (args.real / "labels.csv").is_file():
         sys.exit(f"no real clips at {args.real} (give --real DIR)")
@@ -141,9 +162,15 @@ def main() -> None:
     print("| as shared | " + " | ".join(
         score(args.real, c, args.out / f"shared.{i}.json") for i, c in enumerate(configs))
         + " |")
-    for name, (change, target, average) in variants(args.seed).items():
+    chosen = variants(args.seed)
+    unknown = set(args.variant or ()) - set(chosen)
+    if unknown:
+        sys.exit(f"unknown --variant {sorted(unknown)[0]!r}; one of: {', '.join(chosen)}")
+    for name, (change, target, thinning) in chosen.items():
+        if args.variant and name not in args.variant:
+            continue
         folder = args.out / name.replace(" ", "_").replace("~", "").replace(",", "")
-        render(args.real, folder, change, target, average)
+        render(args.real, folder, change, target, thinning)
         cells = [score(folder, c, args.out / f"{folder.name}.{i}.json")
                  for i, c in enumerate(configs)]
         print(f"| {name} | " + " | ".join(cells) + " |", flush=True)

@@ -311,6 +311,61 @@ def test_the_pooled_retina_is_a_64_retina_fed_the_2x2_means() -> None:
         "medulla_sum"])
 
 
+def test_repeated_content_pools_the_retina_once_its_step_rate_is_known() -> None:
+    # 15 fps content in a 30 fps file (each frame twice): the network steps at 15 fps.
+    # Sensor noise makes every new frame differ from the last by more than repeat_threshold.
+    rng = np.random.default_rng(0)
+    frames = [np.clip(f + rng.normal(0, 3, f.shape), 0, 255).astype(np.uint8)
+              for f in looming_frames(n=60, contact=56)]
+    doubled = [frames[i // 2] for i in range(len(frames))]
+    steps = load_params(REPO / "afvnn_cli" / "configs" / "forward-camera.yaml")
+    assert steps.retina_pool_rate == "steps"
+    by_fps = replace(steps, retina_pool_rate="fps")
+    on = AFVNNModel(steps)
+    on.set_frame_rate(30.0)
+    pools = [(on.step(f[None]), on.pool)[1] for f in doubled]
+    # 8 gaps of 2 frames after the first step: pooled from frame 16 on, not before.
+    assert pools == [1] * 16 + [2] * 44
+    got = _run(AFVNNModel(steps), doubled, 30.0)
+    full = _run(AFVNNModel(by_fps), doubled, 30.0)  # the file's 30 fps: never pooled
+    pooled = _run(AFVNNModel(by_fps, pool=2), doubled, 30.0)
+    for key in got:
+        # Until then the full retina's records; from then on the pooled twin's, whose
+        # state followed the stream from its first frame.
+        assert np.array_equal(got[key][:16], full[key][:16]), key
+        assert np.array_equal(got[key][16:], pooled[key][16:]), key
+    assert not np.array_equal(full["medulla_sum"][16:], pooled["medulla_sum"][16:])
+    # Content at the file's own rate steps at 30 fps: exactly the table without the option.
+    same, before = _run(AFVNNModel(steps), frames, 30.0), _run(AFVNNModel(by_fps), frames, 30.0)
+    for key in same:
+        assert np.array_equal(same[key], before[key]), key
+
+
+def test_step_rate_counts_the_gaps_of_motion_not_of_stillness() -> None:
+    still = np.zeros((1, 8, 8), np.uint8)
+    clock = NetworkClock(every=1, repeat_threshold=0.5, fps=30.0)
+    # A still stretch of 10 frames (a gap of 11 > 0.15 s), then new content every 3 frames.
+    stream = [still] * 11 + [np.full((1, 8, 8), 9 * (1 + i // 3), np.uint8) for i in range(30)]
+    for frame in stream[:-6]:
+        clock.ticks(frame)
+    assert clock.step_rate() is None  # 7 gaps of motion so far
+    for frame in stream[-6:]:
+        clock.ticks(frame)
+    assert clock.step_rate() == 10.0
+    # A scene that changes by 0.15 gray levels a frame steps every 2nd frame, but its change
+    # creeps past the threshold (0.3, not 5 x 0.2): slow content at the file's rate.
+    offsets = np.random.default_rng(0).random((1, 100, 100))
+    creeping = NetworkClock(every=1, repeat_threshold=0.2, fps=30.0)
+    ticks = [creeping.ticks(np.floor(0.15 * i + offsets).astype(np.uint8)) for i in range(20)]
+    assert ticks[:5] == [True, False, True, False, True]
+    assert creeping.step_rate() == 30.0
+    # At 60 fps on the reference clock (every 2nd frame) the network steps at 30.
+    fast = NetworkClock(every=2, repeat_threshold=0.0, fps=60.0)
+    for i in range(20):
+        fast.ticks(np.full((1, 8, 8), i, np.uint8))
+    assert fast.step_rate() == 30.0
+
+
 def test_network_clock_steps_every_kth_frame_and_skips_repeats() -> None:
     a = np.zeros((1, 8, 8), np.uint8)
     b = np.full((1, 8, 8), 9, np.uint8)

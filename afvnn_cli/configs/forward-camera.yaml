@@ -52,12 +52,20 @@
 #   slow camera's shutter blurs) 10/12 (8) hit at 2/12 alarmed, against 4/12 (4) at 3/12
 #   (docs/evaluation.md, "Slow video"). Small objects are warned later there: at 15 fps a
 #   small disc 2-3 frames before contact instead of 6-7.
+#   retina_pool_rate: steps (round 9): the same rule on the rate the network steps at, not
+#   the file's. Web footage is often 15 fps content in a 30 fps file, each frame repeated;
+#   repeat_threshold skips the repeats, so the network steps at 15 fps though the file says
+#   30. Known after 8 steps of motion (a pooled twin runs beside until then). On the real
+#   clips made 15 fps content in their own files (re-encoded): 10/12 (8) hit at 3/12, against
+#   5/12 (5) at 3/12 by the file's rate. It changes nothing where frames do not repeat: the
+#   real clips as shared and the suites give the same alarms.
 # Expect the cross-validated figure on footage of your own, not the training one.
 alarm_rule: time-to-contact
 medulla_response: rectified   # |m|: edges of either sign of Eq. (5)'s sum; grows as TTC^-3.5
 network_rate: reference       # the network steps at reference_fps (30): 60 fps video reads as 30
 repeat_threshold: 0.2         # a repeated frame (15 fps content in a 30 fps file) is skipped
 retina_pool_below_fps: 20     # below 20 fps each photoreceptor pools 2x2 pixels (a 64x64 retina)
+retina_pool_rate: steps       # ... 20 fps of the network's steps, repeated frames not counted
 ttc_threshold: 0.8        # s: alarm while the estimated time to contact is at most this
 ttc_exponent: 3.5         # sum M ~ (time to contact)^-3.5 on constant-speed approaches
 growth_window: 0.3        # s: span of the least-squares slope of ln(sum M + floor)

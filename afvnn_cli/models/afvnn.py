@@ -60,9 +60,12 @@ class AFVNNModel:
     #: ... and of its block cue (ttc_local_threshold > 0).
     block_columns = ("block_time_to_contact",)
 
-    def __init__(self, params: Params | None = None, batch: int = 1):
+    def __init__(self, params: Params | None = None, batch: int = 1, *,
+                 pool: int | None = None):
+        """``pool``: pixels per photoreceptor side; None: as ``retina_pool_below_fps`` says."""
         self.params = params or Params()
         self.batch = batch
+        self._pool_override = pool
         self._fps: float | None = None
         self.rule = AlarmRule(self.params.alarm_rule)
         if self.rule is AlarmRule.TIME_TO_CONTACT:
@@ -93,12 +96,19 @@ class AFVNNModel:
             l, S_p, N_p = (window_frames(n / P.reference_fps, fps) for n in (l, S_p, N_p))
             lam = P.lam * P.l / l
         # Slow video: a coarser retina keeps an image's cells per frame (retina_pool_below_fps).
-        self.pool = 2 if fps < P.retina_pool_below_fps else 1
+        self.pool = self._pool_override or (2 if fps < P.retina_pool_below_fps else 1)
+        # Frames that repeat step the network slower than the fps says; which retina fits
+        # is known once it has stepped a few times, so a pooled twin runs until then.
+        self._twin: AFVNNModel | None = None
+        if (P.retina_pool_rate == "steps" and self.pool == 1 and P.retina_pool_below_fps > 0
+                and self._pool_override is None):
+            self._twin = AFVNNModel(P, self.batch, pool=2)
+            self._twin.set_frame_rate(self._fps)
         retina = replace(P, width=P.width // self.pool, height=P.height // self.pool,
                          retina_pool_below_fps=0.0)
         self.network = AFVNN(retina, self.batch)
         every = max(1, round(fps / P.reference_fps)) if P.network_rate == "reference" else 1
-        self.clock = NetworkClock(every, P.repeat_threshold)
+        self.clock = NetworkClock(every, P.repeat_threshold, fps)
         self._out: NetworkOutput | None = None
         self.threshold = AdaptiveThreshold(l, lam, P.tau, P.eps, P.spike_at_zero, self.batch)
         self.direction = DirectionBlocks(P.A_l, P.B_l, P.dt, P.shunting, P.direction_input)
@@ -131,6 +141,25 @@ class AFVNNModel:
     def step(self, frames: np.ndarray) -> dict[str, np.ndarray]:
         """One frame per stream, ``(B, H, W)``, to the record of each stream."""
         check_frames(frames, self.frame_size, self.batch, self.name)
+        twin = self._twin.step(frames) if self._twin is not None else None
+        record = self._step(frames)
+        if twin is not None:
+            rate = self.clock.step_rate()
+            if rate is not None and rate < self.params.retina_pool_below_fps:
+                self._become_twin()
+                return twin
+            if rate is not None:
+                self._twin = None
+        return record
+
+    def _become_twin(self) -> None:
+        """Go on as the pooled twin, whose state has followed the stream from its start."""
+        assert self._twin is not None
+        own = self._pool_override
+        self.__dict__.update(vars(self._twin))
+        self._pool_override = own  # reset() chooses anew
+
+    def _step(self, frames: np.ndarray) -> dict[str, np.ndarray]:
         if self.clock.ticks(frames) or self._out is None:
             self._out = self.network.step(
                 frames if self.pool == 1 else pool_photoreceptors(frames, self.pool))
