@@ -297,6 +297,8 @@ def test_the_pooled_retina_is_a_64_retina_fed_the_2x2_means() -> None:
     means = [f.reshape(64, 2, 64, 2).mean(axis=(1, 3)) for f in frames]
     small = replace(shipped, width=64, height=64, retina_pool_below_fps=0.0)
     by_hand = _run(AFVNNModel(small), means, 15.0)
+    # The record says which retina ran, where it may pool; the rest is the 64 x 64 model's.
+    assert np.all(pooled.pop("retina_pool") == 2) and "retina_pool" not in by_hand
     assert pooled.keys() == by_hand.keys()
     for key in pooled:
         assert np.array_equal(pooled[key], by_hand[key]), key
@@ -305,6 +307,8 @@ def test_the_pooled_retina_is_a_64_retina_fed_the_2x2_means() -> None:
     full = replace(shipped, retina_pool_below_fps=0.0)
     for fps in (20.0, 30.0):
         on, off = _run(AFVNNModel(shipped), frames, fps), _run(AFVNNModel(full), frames, fps)
+        assert np.all(on.pop("retina_pool") == 1)
+        assert on.keys() == off.keys()
         for key in on:
             assert np.array_equal(on[key], off[key]), (fps, key)
     assert not np.array_equal(pooled["medulla_sum"], _run(AFVNNModel(full), frames, 15.0)[
@@ -323,9 +327,9 @@ def test_repeated_content_pools_the_retina_once_its_step_rate_is_known() -> None
     by_fps = replace(steps, retina_pool_rate="fps")
     on = AFVNNModel(steps)
     on.set_frame_rate(30.0)
-    pools = [(on.step(f[None]), on.pool)[1] for f in doubled]
+    pools = [int(on.step(f[None])["retina_pool"][0]) for f in doubled]
     # 8 gaps of 2 frames after the first step: pooled from frame 16 on, not before.
-    assert pools == [1] * 16 + [2] * 44
+    assert pools == [1] * 16 + [2] * 44 and on.pool == 2
     got = _run(AFVNNModel(steps), doubled, 30.0)
     full = _run(AFVNNModel(by_fps), doubled, 30.0)  # the file's 30 fps: never pooled
     pooled = _run(AFVNNModel(by_fps, pool=2), doubled, 30.0)

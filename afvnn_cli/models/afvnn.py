@@ -59,6 +59,8 @@ class AFVNNModel:
     looming_columns = ("growth_rate", "time_to_contact", "expansion_index")
     #: ... and of its block cue (ttc_local_threshold > 0).
     block_columns = ("block_time_to_contact",)
+    #: Pixels per photoreceptor side (1 or 2), when the retina may pool (retina_pool_below_fps).
+    pool_columns = ("retina_pool",)
 
     def __init__(self, params: Params | None = None, batch: int = 1, *,
                  pool: int | None = None):
@@ -72,6 +74,8 @@ class AFVNNModel:
             self.debug_columns = (*type(self).debug_columns, *self.looming_columns)
             if self.params.ttc_local_threshold > 0:
                 self.debug_columns = (*self.debug_columns, *self.block_columns)
+        if self.params.retina_pool_below_fps > 0:
+            self.debug_columns = (*self.debug_columns, *self.pool_columns)
         self.reset()
 
     def set_frame_rate(self, fps: float | None) -> None:
@@ -217,6 +221,8 @@ class AFVNNModel:
             record.update(growth_rate=g, time_to_contact=ttc, expansion_index=expansion)
             if self.blocks is not None:
                 record.update(block_time_to_contact=block_ttc)
+        if P.retina_pool_below_fps > 0:
+            record.update(retina_pool=np.full(self.batch, self.pool, np.int64))
         return record
 
     def _brightness_step(self, frames: np.ndarray) -> np.ndarray:
