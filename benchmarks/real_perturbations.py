@@ -108,16 +108,14 @@ def render(real: Path, out: Path, change: Change, target: float | None,
                 group.append(frame.astype(np.float32))
                 if len(group) < every:
                     continue
-                frame = np.rint(np.mean(group, axis=0)).astype(np.uint8)
+                frame = change(np.rint(np.mean(group, axis=0)).astype(np.uint8))
                 group.clear()
-            elif (index - 1) % every:
-                if thinning == "drop" or held is None:
+            elif (index - 1) % every:  # after the first frame: held is set
+                if thinning == "drop":
                     continue
                 frame = held
             else:
                 held = frame = change(frame)
-            if thinning == "average":
-                frame = change(frame)
             if writer is None:
                 writer = cv2.VideoWriter(str(out / name), cv2.VideoWriter_fourcc(*"mp4v"),
                                          fps / shrink, (frame.shape[1], frame.shape[0]))

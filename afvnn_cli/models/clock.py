@@ -64,10 +64,10 @@ class NetworkClock:
             if change is not None and change < self.repeat_threshold:
                 return False
             self._seen = frames.copy()
-            if gap is not None and (change or 0.0) < self.CLEAR_CHANGE * self.repeat_threshold:
+            if change is not None and change < self.CLEAR_CHANGE * self.repeat_threshold:
                 gap = self.every
-        if gap is not None and gap <= self.LONGEST_GAP * self.fps and len(self._gaps) < \
-                self.RATE_STEPS:
+        counted = len(self._gaps) < self.RATE_STEPS
+        if counted and gap is not None and gap <= self.LONGEST_GAP * self.fps:
             self._gaps.append(gap)
         self._last_step = index
         return True
