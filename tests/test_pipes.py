@@ -95,6 +95,30 @@ def test_detect_json_summary(clips: Path, tmp_path: Path) -> None:
     assert "metrics" not in saved["models"]["afvnn"] and saved["outputs"] == [str(path)]
 
 
+def test_detect_says_which_retina_ran(tmp_path: Path) -> None:
+    # forward-camera pools 2x2 pixels below 20 fps of the network's steps; table1 never.
+    rng = np.random.default_rng(0)
+    frames = [np.clip(f + rng.normal(0, 3, f.shape), 0, 255).astype(np.uint8)
+              for f in ground_approach_frames(40)]
+    slow = write_video(tmp_path / "slow.avi", frames, 12.5)
+    fast = write_video(tmp_path / "fast.avi", frames, 25.0)
+    # 15 fps content in a 30 fps file: the network steps at 15 fps once 8 gaps are seen.
+    doubled = write_video(tmp_path / "doubled.avi", [frames[i // 2] for i in range(80)], 30.0)
+    expected = {slow: ({"pixels": 2, "from_frame": 0}, True),
+                fast: ({"pixels": 1, "from_frame": 0}, False),
+                doubled: ({"pixels": 2, "from_frame": 16}, True)}
+    for video, (pool, said) in expected.items():
+        res = invoke("detect", str(video), "--params", "forward-camera", "--json", "-")
+        assert res.exit_code == 0, res.output
+        assert json.loads(res.stdout)["models"]["afvnn"]["retina_pool"] == pool, video.name
+        line = f"retina pooled 2x2 pixels per photoreceptor from frame {pool['from_frame']}"
+        assert (line in res.stderr) is said, res.stderr
+    res = invoke("detect", str(slow), "--json", "-", "--model", "afvnn,lgmd")
+    models = json.loads(res.stdout)["models"]
+    assert "retina_pool" not in models["afvnn"] and "retina_pool" not in models["lgmd"]
+    assert "retina pooled" not in res.stderr
+
+
 def test_batch_json_dash_prints_the_document(clips: Path) -> None:
     res = invoke("batch", str(clips / "f"), "--labels", str(clips / "labels.csv"),
                  "--json", "-", "--jobs", "1")
