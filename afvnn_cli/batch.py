@@ -29,7 +29,7 @@ from afvnn_cli.frame_cache import ClipFrames, load_frames
 from afvnn_cli.labels import Labels
 from afvnn_cli.models import PRIMARY, build_models
 from afvnn_cli.outputs import Outputs
-from afvnn_cli.pipeline import frame_size, run_clip, run_models
+from afvnn_cli.pipeline import frame_size, run_clip, run_models, stabilised
 from afvnn_cli.rosbag import holds_images, is_bag
 
 VIDEO_EXTENSIONS = frozenset(
@@ -197,7 +197,7 @@ def evaluate_video(task: VideoTask, progress: Progress | None = None,
         models = build_models(task.models, task.tables)
         if task.out_stem is not None:
             Path(task.out_stem).parent.mkdir(parents=True, exist_ok=True)
-        clip = _cached(task, frame_size(models))
+        clip = _cached(task, frame_size(models), stabilised(models))
         if clip is not None:
             runs = run_clip(clip, models, plan.sinks(), tick)
         else:
@@ -226,7 +226,7 @@ def evaluate_video(task: VideoTask, progress: Progress | None = None,
     return results
 
 
-def _cached(task: VideoTask, size: tuple[int, int]) -> ClipFrames | None:
+def _cached(task: VideoTask, size: tuple[int, int], stabilise: bool) -> ClipFrames | None:
     """The task's frames from its cache, or None: no cache, or a video decoding fails on.
 
     A video that cannot be decoded whole is never cached; it runs the uncached way,
@@ -238,7 +238,8 @@ def _cached(task: VideoTask, size: tuple[int, int]) -> ClipFrames | None:
     if task.cache is None or is_bag(task.path) or "video" in task.outputs:
         return None
     try:
-        return load_frames(task.path, size=size, cache_dir=task.cache, decode_threads=1)
+        return load_frames(task.path, size=size, cache_dir=task.cache, decode_threads=1,
+                           stabilise=stabilise)
     except (VideoError, VideoTruncatedError):
         return None
 

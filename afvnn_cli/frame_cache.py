@@ -6,8 +6,9 @@ decodes a video once into exactly the frames the pipeline feeds the model (gray,
 then INTER_AREA to the retina size: :class:`~afvnn_cli.video.VideoSource`) and keeps
 them in a cache folder, one uncompressed ``.npz`` per clip and retina size.
 
-An entry is named after the clip's path and keyed by its size, modification time
-and the retina size, so an edited or replaced video is decoded again. It is
+An entry is named after the clip's path and keyed by its size, modification time,
+the retina size and whether the frames are stabilised (``gaze_stabilisation``), so
+an edited or replaced video is decoded again. It is
 written under a temporary name and renamed when complete; one that cannot be
 read back whole (truncated, its zip CRC wrong, another key) is decoded again and
 replaced, never trusted. Uncompressed because reading it back then costs
@@ -35,7 +36,7 @@ from afvnn_cli.errors import OutputError
 from afvnn_cli.video import VideoSource, describe_source, frame_time
 
 #: Bumped when an entry's layout or the decoding changes; older entries are then ignored.
-FORMAT = 1
+FORMAT = 2
 
 
 @dataclass(frozen=True)
@@ -54,6 +55,8 @@ class ClipFrames:
         The video's own frame size.
     frame_count
         The frame count the container states (None when it states none).
+    stabilised
+        Whether the camera's shake was undone before the resize (:mod:`afvnn_cli.stabilise`).
     """
 
     frames: np.ndarray
@@ -62,6 +65,7 @@ class ClipFrames:
     input_width: int
     input_height: int
     frame_count: int | None
+    stabilised: bool = False
 
     def time_of(self, index: int) -> float:
         """Seconds of frame ``index`` (the index itself when the clip has no fps)."""
@@ -74,22 +78,24 @@ def default_cache_dir() -> Path:
     return Path(base) / "afvnn" / "frames"
 
 
-def _key(st: os.stat_result, size: tuple[int, int]) -> np.ndarray:
-    return np.array([FORMAT, st.st_size, st.st_mtime_ns, *size], dtype=np.int64)
+def _key(st: os.stat_result, size: tuple[int, int], stabilise: bool) -> np.ndarray:
+    return np.array([FORMAT, st.st_size, st.st_mtime_ns, *size, stabilise], dtype=np.int64)
 
 
 def entry_path(path: str | os.PathLike[str], size: tuple[int, int] = (128, 128),
-               cache_dir: str | os.PathLike[str] | None = None) -> Path:
+               cache_dir: str | os.PathLike[str] | None = None,
+               stabilise: bool = False) -> Path:
     """Where the cache entry of ``path`` at ``size`` = (width, height) lives."""
     real = os.path.realpath(path)
-    digest = hashlib.sha256(f"{real}\0{size[0]}x{size[1]}".encode()).hexdigest()[:16]
+    shape = f"{size[0]}x{size[1]}" + ("-stabilised" if stabilise else "")
+    digest = hashlib.sha256(f"{real}\0{shape}".encode()).hexdigest()[:16]
     folder = Path(cache_dir) if cache_dir is not None else default_cache_dir()
-    return folder / f"{Path(real).stem}-{size[0]}x{size[1]}-{digest}.npz"
+    return folder / f"{Path(real).stem}-{shape}-{digest}.npz"
 
 
 def load_frames(path: str | os.PathLike[str], *, size: tuple[int, int] = (128, 128),
                 cache_dir: str | os.PathLike[str] | None = None,
-                decode_threads: int | None = None) -> ClipFrames:
+                decode_threads: int | None = None, stabilise: bool = False) -> ClipFrames:
     """The frames of the video at ``path`` at retina ``size``, from the cache when valid.
 
     Parameters
@@ -103,6 +109,9 @@ def load_frames(path: str | os.PathLike[str], *, size: tuple[int, int] = (128, 1
         The cache folder, created if missing (default :func:`default_cache_dir`).
     decode_threads
         Caps FFmpeg's decoder threads on a miss (a batch worker asks for one).
+    stabilise
+        Undo the camera's shake before the resize, as the models' ``gaze_stabilisation``
+        asks (:mod:`afvnn_cli.stabilise`).
 
     Raises
     ------
@@ -112,28 +121,28 @@ def load_frames(path: str | os.PathLike[str], *, size: tuple[int, int] = (128, 1
         The cache folder cannot be created or written.
     """
     try:
-        key = _key(os.stat(path), size)
+        key = _key(os.stat(path), size, stabilise)
     except OSError:
         key = None  # missing (VideoSource names it) or a sequence pattern
-    entry = entry_path(path, size, cache_dir) if key is not None else None
+    entry = entry_path(path, size, cache_dir, stabilise) if key is not None else None
     if entry is not None and key is not None:
         cached = _read(entry, key, describe_source(path))
         if cached is not None:
             return cached
-    clip = _decode(path, size, decode_threads)
+    clip = _decode(path, size, decode_threads, stabilise)
     if entry is not None and key is not None:
         _write(entry, clip, key)
     return clip
 
 
 def _decode(path: str | os.PathLike[str], size: tuple[int, int],
-            decode_threads: int | None) -> ClipFrames:
-    with VideoSource(path, size, decode_threads) as video:
+            decode_threads: int | None, stabilise: bool) -> ClipFrames:
+    with VideoSource(path, size, decode_threads, stabilise=stabilise) as video:
         stack = [frame.gray for frame in video]
     frames = np.stack(stack)  # VideoSource raises on a video without frames
     frames.flags.writeable = False
     return ClipFrames(frames, video.fps, video.name, video.input_width, video.input_height,
-                      video.frame_count)
+                      video.frame_count, stabilise)
 
 
 def _read(entry: Path, key: np.ndarray, name: str) -> ClipFrames | None:
@@ -152,7 +161,7 @@ def _read(entry: Path, key: np.ndarray, name: str) -> ClipFrames | None:
     fps, width, height, count = (float(v) for v in meta)
     frames.flags.writeable = False
     return ClipFrames(frames, fps if fps > 0 else None, name, int(width), int(height),
-                      int(count) if count > 0 else None)
+                      int(count) if count > 0 else None, bool(key[5]))
 
 
 def _write(entry: Path, clip: ClipFrames, key: np.ndarray) -> None:

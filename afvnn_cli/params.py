@@ -24,6 +24,7 @@ import yaml
 from afvnn_cli.avcdm.alarm import AlarmRule
 from afvnn_cli.errors import ParamError
 from afvnn_cli.limits import count_values, read_bounded, show
+from afvnn_cli.stabilise import CHOICES
 from afvnn_cli.table import bound_violation, bounds_text, entry, fields_by_key, key_of
 
 #: A field of a table (:func:`afvnn_cli.table.entry`), under the name the tables use.
@@ -31,6 +32,16 @@ _p = entry
 
 
 T = TypeVar("T", bound="ParamTable")
+
+#: ``gaze_stabilisation`` of every model's table: the frames are made once for all models.
+STABILISATION_CHOICES = CHOICES
+STABILISATION_HELP = (
+    "Before the resize to the model's frames, undo a shaking camera's image shifts: "
+    "'translation' warps each decoded frame back by the whole image's shift (OpenCV's ECC) "
+    "where that shift explains the frame's change and the shifts go back and forth; 'none' "
+    "reads frames as decoded (docs/model.md, Gaze stabilisation). Applied where frames are "
+    "made (detect, batch, tune, pipeline.run), not by a model stepped by hand; every model "
+    "of a run must agree")
 
 #: Most bytes read from a parameter file: a table is a few hundred bytes, and a
 #: device or a runaway file (``/dev/zero``) must not fill the memory.
@@ -215,6 +226,7 @@ class Params(ParamTable):
                     hi=1)
     width: int = _p(128, "Retina width M in pixels (multiple of 32)", lo=32, hi=4096)
     height: int = _p(128, "Retina height N in pixels (multiple of 32)", lo=32, hi=4096)
+    gaze_stabilisation: str = _p("none", STABILISATION_HELP, choices=STABILISATION_CHOICES)
 
     def check(self) -> None:
         """Cross-field rules of Eq. (6'), (16), the retina size and Eq. (2)."""
@@ -249,6 +261,10 @@ def _check_type(key: str, f: dataclasses.Field[Any], value: Any) -> Any:
         if not isinstance(value, bool):
             raise ParamError(f"parameter '{key}': expected true or false, got {show(value)}")
         return value
+    if isinstance(value, bool) and kind == "str":
+        # YAML 1.1 reads an unquoted yes, no, on or off as true or false.
+        raise ParamError(f"parameter '{key}': expected a string, got {show(value)} (YAML "
+                         "reads yes, no, on and off as true or false: quote the word)")
     if isinstance(value, bool):
         raise ParamError(f"parameter '{key}': expected a number, got {show(value)}")
     if kind in ("int", "float"):

@@ -37,6 +37,7 @@ from afvnn_cli.video import (
     gray,
     make_frame,
     prefetch,
+    stabiliser_for,
 )
 from afvnn_cli.writers.base import RunInfo, Sink
 
@@ -353,7 +354,8 @@ def run_bag(path: str | os.PathLike[str], models: Sequence[Model],
     VideoError
         Not a bag, no such image topic, no images, an unreadable image.
     """
-    bag = BagSource(path, topic, frame_size(models), wants_source(sinks_per_model))
+    bag = BagSource(path, topic, frame_size(models), wants_source(sinks_per_model),
+                    stabilised(models))
     infos = _infos(bag.name, bag.fps, bag.input_width, bag.input_height, None, models)
     return run_frames_multi(iter(bag), infos, models, sinks_per_model, progress)
 
@@ -379,7 +381,8 @@ def run_in_memory(
     count = len(stack) if isinstance(stack, np.ndarray | list | tuple) else None
     infos = _infos(ARRAY_SOURCE, fps, first.shape[1], first.shape[0], count, models)
     sinks_per_model = _sinks(models, sinks_per_model)
-    frames = in_memory_frames(first, images, size, fps, wants_source(sinks_per_model))
+    frames = in_memory_frames(first, images, size, fps, wants_source(sinks_per_model),
+                              stabilised(models))
     return run_frames_multi(frames, infos, models, sinks_per_model, progress)
 
 
@@ -425,8 +428,8 @@ def run_models(
     if is_bag(source):
         return run_bag(source, models, sinks_per_model, progress, topic)
     colour = wants_source(sinks_per_model)
-    size = frame_size(models)
-    video = VideoSource(source, size, decode_threads, colour)
+    size, stabilise = frame_size(models), stabilised(models)
+    video = VideoSource(source, size, decode_threads, colour, stabilise)
     small = (decode_ahead and not video.is_live and video.input_width * video.input_height
              <= _DECODE_INLINE_AREA * size[0] * size[1])
     # The other models in a forked child that decodes too: one process a core
@@ -444,7 +447,7 @@ def run_models(
         if decode_threads is None:
             # FFmpeg's threads are fixed when it opens the file: open it again (~1 ms).
             video.close()
-            video = VideoSource(source, size, 1, colour)
+            video = VideoSource(source, size, 1, colour, stabilise)
     if video.is_live:
         return run_live(video.images(), models, sinks_per_model, progress, fps=video.fps,
                         name=video.name)
@@ -456,12 +459,14 @@ def run_models(
     if model_process:
         outputs = [(*info.columns, *info.debug_columns)[2:] for info in infos[1:]]
         with contextlib.suppress(OSError):  # no process to be had: all steps here
-            lane_child = lane_process.LaneChild(lambda: VideoSource(source, size, threads),
-                                                models[1:], outputs, CHUNK_FRAMES)
+            lane_child = lane_process.LaneChild(
+                lambda: VideoSource(source, size, threads, stabilise=stabilise),
+                models[1:], outputs, CHUNK_FRAMES)
     if lane_child is not None:
         it = lane_child.frames(video)
     elif in_child:
-        it = decoder_process.relay(video, lambda: VideoSource(source, size, threads))
+        it = decoder_process.relay(
+            video, lambda: VideoSource(source, size, threads, stabilise=stabilise))
     else:
         # Decode on a reader thread, overlapping the models; closing joins it. The reader
         # decodes and converts to gray, the resize runs here (the split measured fastest,
@@ -522,7 +527,8 @@ def run_live(
             raise VideoError(f"no frames could be read from {name}")
         height, width = first[1].shape[:2]
         infos = _infos(name, fps, width, height, None, models)
-        frames = (make_frame(index, frame_time(index, fps), image, size, colour)
+        stabiliser = stabiliser_for(stabilised(models), size, fps)
+        frames = (make_frame(index, frame_time(index, fps), image, size, colour, stabiliser)
                   for index, image in _chain(first, stream))
         return run_frames_multi(frames, infos, models, sinks_per_model, progress, feed)
     finally:
@@ -549,6 +555,10 @@ def run_clip(
     if size != got:
         raise ParamError(f"the clip's frames are {got[0]}x{got[1]}, the models read "
                          f"{size[0]}x{size[1]}")
+    if clip.stabilised != stabilised(models):
+        state = "stabilised" if clip.stabilised else "not stabilised"
+        raise ParamError(f"the clip's frames are {state}; the models' gaze_stabilisation "
+                         "asks otherwise")
     infos = _infos(clip.name, clip.fps, clip.input_width, clip.input_height,
                    clip.frame_count, models)
     frames = (Frame(i, frame_time(i, clip.fps), image) for i, image in enumerate(clip.frames))
@@ -570,6 +580,27 @@ def frame_size(models: Sequence[Model]) -> tuple[int, int]:
         got = ", ".join(f"{name} {w}x{h}" for name, (w, h) in sizes.items())
         raise ParamError(f"models read the video once and must share the frame size; got {got}")
     return next(iter(sizes.values()))
+
+
+def stabilised(models: Sequence[Model]) -> bool:
+    """Whether the frames the models read undo the camera's shake (``gaze_stabilisation``).
+
+    A model whose table has no such field reads frames as decoded.
+
+    Raises
+    ------
+    ParamError
+        The models ask for different stabilisation: they read the video once.
+    """
+    wanted = {m.name: getattr(m.params, "gaze_stabilisation", "none") for m in models}
+    if len(set(wanted.values())) > 1:
+        got = ", ".join(f"{name} {value}" for name, value in wanted.items())
+        first, value = next(iter(wanted.items()))
+        other = next(name for name, v in wanted.items() if v != value)
+        raise ParamError("models read the video once and must share gaze_stabilisation; "
+                         f"got {got} (give {other} {first}'s: --set "
+                         f"{other}.gaze_stabilisation={value})")
+    return next(iter(wanted.values()), "none") != "none"
 
 
 def reads_model(sinks_per_model: Sequence[Sequence[Sink]]) -> bool:

@@ -25,7 +25,7 @@ import cv2
 import numpy as np
 
 from afvnn_cli.errors import VideoError
-from afvnn_cli.video import Frame, describe_source, gray, make_frame
+from afvnn_cli.video import Frame, describe_source, gray, make_frame, stabiliser_for
 
 IMAGE = "sensor_msgs/msg/Image"
 #: Messages whose header stamps estimate a bag's frame rate (:func:`bag_fps`).
@@ -179,6 +179,8 @@ class BagSource:
         Output (width, height) of every frame.
     colour
         Keep each frame as decoded (BGR, own size) in ``Frame.source``.
+    stabilise
+        Undo the camera's shake before the resize (:mod:`afvnn_cli.stabilise`).
 
     Raises
     ------
@@ -189,10 +191,11 @@ class BagSource:
     frame_count: int | None = None
 
     def __init__(self, path: str | os.PathLike[str], topic: str | None = None,
-                 size: tuple[int, int] = (128, 128), colour: bool = False):
+                 size: tuple[int, int] = (128, 128), colour: bool = False,
+                 stabilise: bool = False):
         self.name = describe_source(path)
         self.topic = choose_topic(path, topic)
-        self.size, self.colour = size, colour
+        self.size, self.colour, self.stabilise = size, colour, stabilise
         self._stream = bag_images(path, self.topic, colour)
         self._head = list(itertools.islice(self._stream, FPS_SAMPLE))
         if not self._head:
@@ -202,8 +205,9 @@ class BagSource:
 
     def __iter__(self) -> Iterator[Frame]:
         images = itertools.chain(self._head, self._stream)
+        stabiliser = stabiliser_for(self.stabilise, self.size, self.fps)
         for index, (t, image) in enumerate(images):
-            yield make_frame(index, t, image, self.size, self.colour)
+            yield make_frame(index, t, image, self.size, self.colour, stabiliser)
 
 
 def bag_fps(times: list[float]) -> float | None:

@@ -23,6 +23,7 @@ import cv2
 import numpy as np
 
 from afvnn_cli.errors import VideoError, VideoTruncatedError
+from afvnn_cli.stabilise import GazeStabiliser
 from afvnn_cli.video_files import check_video_file, is_sequence_pattern
 
 T = TypeVar("T")
@@ -79,16 +80,26 @@ def bgr(image: np.ndarray) -> np.ndarray:
 
 
 def make_frame(index: int, time_s: float, image: np.ndarray, size: tuple[int, int],
-               colour: bool = False) -> Frame:
+               colour: bool = False, stabiliser: GazeStabiliser | None = None) -> Frame:
     """The :class:`Frame` of a decoded ``image``: gray at ``size`` for the model.
 
     With ``colour`` the image is kept too, as BGR at its own size (``source``);
     without, nothing but the model's frame is made. Every kind of source (video,
     in-memory frames, bag, live feed) makes its frames here, so the model reads
-    the same gray whether or not colour is kept.
+    the same gray whether or not colour is kept. A ``stabiliser`` (one per stream)
+    warps the gray image at its own size before the resize; ``source`` stays as
+    decoded.
     """
-    small = resize(gray(image), size)
-    return Frame(index, time_s, small, bgr(image) if colour else None)
+    image_gray = gray(image)
+    if stabiliser is not None:
+        image_gray = stabiliser.step(image_gray)
+    return Frame(index, time_s, resize(image_gray, size), bgr(image) if colour else None)
+
+
+def stabiliser_for(stabilise: bool, size: tuple[int, int],
+                   fps: float | None) -> GazeStabiliser | None:
+    """A fresh stream's :class:`~afvnn_cli.stabilise.GazeStabiliser`, or None when off."""
+    return GazeStabiliser(size, fps) if stabilise else None
 
 
 def resize(image: np.ndarray, size: tuple[int, int]) -> np.ndarray:
@@ -136,6 +147,8 @@ class VideoSource:
         See :meth:`_open`.
     colour
         Keep each frame as decoded (BGR, own size) in :attr:`Frame.source`.
+    stabilise
+        Undo the camera's shake before the resize (:mod:`afvnn_cli.stabilise`).
 
     Raises
     ------
@@ -144,9 +157,11 @@ class VideoSource:
     """
 
     def __init__(self, source: str | int | os.PathLike[str], size: tuple[int, int] = (128, 128),
-                 decode_threads: int | None = None, colour: bool = False):
+                 decode_threads: int | None = None, colour: bool = False,
+                 stabilise: bool = False):
         self.source = _parse_source(source)
         self.colour = colour
+        self.stabilise = stabilise
         self.name = describe_source(source)
         self.size = size
         is_file = isinstance(self.source, str) and "://" not in self.source
@@ -244,8 +259,10 @@ class VideoSource:
         gray while the resize runs on the consumer's thread, beside the model: the
         work then splits more evenly over two cores (docs/performance.md).
         """
+        stabiliser = stabiliser_for(self.stabilise, self.size, self.fps)
         for index, image in enumerate(images):
-            yield make_frame(index, self.time_of(index), image, self.size, self.colour)
+            yield make_frame(index, self.time_of(index), image, self.size, self.colour,
+                             stabiliser)
 
     def close(self) -> None:
         self._cap.release()

@@ -303,6 +303,8 @@ def test_container_without_fps_gives_time_as_frame_index(clip: Path, tmp_path: P
         ("tau: big\n", "parameter 'tau': expected a number, got 'big'"),
         ("l: 2.5\n", "parameter 'l': expected an integer, got 2.5"),
         ("spike_at_zero: 1\n", "parameter 'spike_at_zero': expected true or false, got 1"),
+        ("gaze_stabilisation: off\n", "parameter 'gaze_stabilisation': expected a string, got "
+         "False (YAML reads yes, no, on and off as true or false: quote the word)"),
         ("tau: 0.6\n", "parameter 'tau': must be <= 0.5, got 0.6"),
         ("A_l: 0\n", "parameter 'A_l': must be > 0, got 0.0"),
         ("border: wrap\n", "parameter 'border': 'wrap' is not one of 'replicate', 'zero', "

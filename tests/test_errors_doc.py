@@ -119,6 +119,9 @@ CASES: dict[str, Case] = {
     "out of range": _params("tau: 0.6\n"),
     "not one of the choices": _params("border: wrap\n"),
     "cross-field rules": _params("S_p: 3\nN_p: 5\n"),
+    "models of one run (`--model afvnn,lgmd`) asking for different `gaze_stabilisation`":
+        lambda tmp, clip: ["detect", str(clip), "--model", "afvnn,lgmd",
+                           "--set", "gaze_stabilisation=translation"],
     "NaN or infinity (`.nan`, `nan`, `inf`, `1e309`)": _params("B_l: .nan\n"),
     "a file over 1 MiB, or a pipe or device that never ends": _params("#" * (1 << 20) + "\n"),
     "YAML aliases expanding to more than 10,000 values": _params(

@@ -223,9 +223,10 @@ def test_small_frames_decode_inline_on_one_decoder_thread(make_video, monkeypatc
     reader_alive: list[bool] = []
 
     class Recording(pipeline.VideoSource):
-        def __init__(self, source, size=(128, 128), decode_threads=None, colour=False):
+        def __init__(self, source, size=(128, 128), decode_threads=None, colour=False,
+                     stabilise=False):
             seen.append(decode_threads)
-            super().__init__(source, size, decode_threads, colour)
+            super().__init__(source, size, decode_threads, colour, stabilise)
 
     class Spy(AFVNNModel):
         def step(self, frames: np.ndarray) -> dict[str, np.ndarray]:

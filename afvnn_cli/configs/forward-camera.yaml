@@ -59,6 +59,15 @@
 #   clips made 15 fps content in their own files (re-encoded): 10/12 (8) hit at 3/12, against
 #   5/12 (5) at 3/12 by the file's rate. It changes nothing where frames do not repeat: the
 #   real clips as shared and the suites give the same alarms.
+#   gaze_stabilisation: translation (round 10, by reasoning; its constants are in
+#   afvnn_cli/stabilise.py): before the resize, each decoded frame is warped back by the
+#   camera's shake (the whole image's shift, by OpenCV's ECC), where the shift explains the
+#   frame's change and the last 0.3 s of shifts go back and forth. The suite's shaken discs,
+#   seeds 1-4, 30 and 60 fps: all 8 hit, 6 >= 3 frames before contact (2-6), against one
+#   hit, at contact. Every alarmed frame of the 24 real clips, and of their 11 perturbed
+#   versions, is the same; the suites' negatives alarmed are the same. It costs 4-7x the
+#   model's time per frame (docs/performance.md). Runs with LGMD need
+#   --set lgmd.gaze_stabilisation=translation (one decode serves both models).
 # Expect the cross-validated figure on footage of your own, not the training one.
 alarm_rule: time-to-contact
 medulla_response: rectified   # |m|: edges of either sign of Eq. (5)'s sum; grows as TTC^-3.5
@@ -78,3 +87,4 @@ ttc_persist: 0.1          # s the cue must hold
 ttc_local_threshold: 0.5  # s: also alarm on one block's own time to contact ...
 ttc_local_expansion_gate: 0.65  # ... while the directions around it point outward
 ttc_local_radius: 6       # cells either way of the block's centre of activity
+gaze_stabilisation: translation  # undo a shaking camera's image shifts before the resize

@@ -56,3 +56,6 @@ precision: float32
 # share one decode (afvnn detect --model afvnn,lgmd).
 width: 128
 height: 128
+# Before the resize, undo a shaking camera's shifts ('translation') or not ('none'); every
+# model of a run must agree, since they share one decode.
+gaze_stabilisation: none

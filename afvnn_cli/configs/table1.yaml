@@ -42,3 +42,4 @@ precision: float32         # ours: retina-lamina-medulla arrays; float32 is ~1.3
 eps: 1.0e-06               # ours: Eq. (8) guard of the denominator Y_lob + Ybar
 width: 128                 # paper: 128 x 128 retina (multiples of 32)
 height: 128
+gaze_stabilisation: none   # ours: frames as decoded (the paper's camera is still)

@@ -120,15 +120,16 @@ def _prefixes(folders: Sequence[str]) -> list[str]:
     return [f"{i + 1}:{n}/" for i, n in enumerate(names)]
 
 
-def decode(path: Path, size: tuple[int, int],
-           cache_dir: str | None = None) -> tuple[np.ndarray, float | None]:
+def decode(path: Path, size: tuple[int, int], cache_dir: str | None = None,
+           stabilise: bool = False) -> tuple[np.ndarray, float | None]:
     """Every frame of ``path`` as model input, ``(N, H, W)`` uint8 read-only, and the fps.
 
     A ROS 2 bag (``.mcap``) gives its only image topic's frames and the frame rate
     of their header stamps, as ``afvnn batch`` reads it. With ``cache_dir`` a
     video's frames come from the frame cache
     (:func:`afvnn_cli.frame_cache.load_frames`), decoded and stored there on a
-    miss; bags bypass the cache, as in ``afvnn batch``.
+    miss; bags bypass the cache, as in ``afvnn batch``. ``stabilise``: undo the
+    camera's shake before the resize, as the table's ``gaze_stabilisation`` asks.
 
     Raises
     ------
@@ -137,19 +138,21 @@ def decode(path: Path, size: tuple[int, int],
         bag has no image topic or several.
     """
     if is_bag(path):
-        source: BagSource | VideoSource = BagSource(path, size=size)
+        source: BagSource | VideoSource = BagSource(path, size=size, stabilise=stabilise)
     elif cache_dir is not None:
-        clip = load_frames(path, size=size, cache_dir=cache_dir, decode_threads=1)
+        clip = load_frames(path, size=size, cache_dir=cache_dir, decode_threads=1,
+                           stabilise=stabilise)
         return clip.frames, clip.fps
     else:
-        source = VideoSource(path, size, decode_threads=1)
+        source = VideoSource(path, size, decode_threads=1, stabilise=stabilise)
     frames = np.stack([f.gray for f in source])
     frames.flags.writeable = False
     return frames, source.fps
 
 
 def load_clips(planned: Sequence[Planned], size: tuple[int, int], jobs: int,
-               warn: Callable[[str], None], cache_dir: str | None = None) -> list[Clip]:
+               warn: Callable[[str], None], cache_dir: str | None = None,
+               stabilise: bool = False) -> list[Clip]:
     """Decode every planned clip on ``jobs`` threads; a clip that fails is left out, warned.
 
     ``cache_dir``: read and fill the frame cache there (:func:`decode`).
@@ -161,7 +164,7 @@ def load_clips(planned: Sequence[Planned], size: tuple[int, int], jobs: int,
     """
     def one(p: Planned) -> Clip | None:
         try:
-            frames, fps = decode(p.path, size, cache_dir)
+            frames, fps = decode(p.path, size, cache_dir, stabilise)
         except OutputError:
             raise
         except AfvnnError as exc:

@@ -1,0 +1,154 @@
+"""Gaze stabilisation (afvnn_cli.stabilise): shifts undone, stillness and looms left alone."""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import replace
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from helpers import write_video
+
+from afvnn_cli.cli.main import cli
+from afvnn_cli.errors import ParamError
+from afvnn_cli.frame_cache import load_frames
+from afvnn_cli.models.afvnn import AFVNNModel
+from afvnn_cli.models.lgmd import LgmdModel
+from afvnn_cli.models.lgmd_params import LgmdParams
+from afvnn_cli.params import load_params
+from afvnn_cli.pipeline import run_clip, run_in_memory
+from afvnn_cli.stabilise import GazeStabiliser, translation
+from afvnn_cli.synth import render
+from afvnn_cli.video import VideoSource, resize
+
+REPO = Path(__file__).resolve().parents[1]
+SIDE = 256  # the source; the model's frames are 128 x 128
+INNER = (slice(16, -16), slice(16, -16))  # away from the warp's reflected border
+
+
+def _scene(seed: int = 0, side: int = SIDE + 32) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    return cv2.GaussianBlur(rng.random((side, side), dtype=np.float32) * 255, (0, 0), 2)
+
+
+def _view(scene: np.ndarray, dx: int, dy: int) -> np.ndarray:
+    """The camera's SIDE x SIDE view of ``scene``, its content moved by (dx, dy) pixels."""
+    return np.clip(scene[16 - dy:16 - dy + SIDE, 16 - dx:16 - dx + SIDE], 0, 255).astype(
+        np.uint8)
+
+
+def _stabilised(frames: list[np.ndarray], fps: float = 30.0) -> list[np.ndarray]:
+    stabiliser = GazeStabiliser((128, 128), fps)
+    return [stabiliser.step(f) for f in frames]
+
+
+def test_translation_reads_a_subpixel_shift() -> None:
+    scene = _scene()
+    m = np.float32([[1, 0, 1.3], [0, 1, -0.6]])  # content 1.3 px right, 0.6 px up
+    moved = cv2.warpAffine(scene, m, scene.shape[::-1], flags=cv2.INTER_LINEAR)
+    dx, dy = translation(scene[20:-20, 20:-20], moved[20:-20, 20:-20])
+    assert abs(dx - 1.3) < 0.05 and abs(dy + 0.6) < 0.05
+    assert translation(np.zeros((64, 64), np.float32), np.zeros((64, 64), np.float32)) is None
+
+
+def test_a_still_view_is_passed_through_untouched() -> None:
+    frames = [_view(_scene(), 0, 0)] * 10
+    assert all(out is f or np.array_equal(out, f) for out, f in zip(_stabilised(frames),
+                                                                    frames, strict=True))
+
+
+def test_a_shake_is_undone_before_the_resize() -> None:
+    # A hand-held camera: the view jumps back and forth by a pixel or two (AR(1), as the
+    # suite's shake), for 2 s at 30 fps.
+    rng = np.random.default_rng(1)
+    offset, path = np.zeros(2), []
+    for _ in range(60):
+        offset = 0.5 * offset + rng.normal(0, 1.5, 2)
+        path.append(np.clip(np.round(offset), -8, 8).astype(int))
+    scene = _scene()
+    frames = [_view(scene, int(dx), int(dy)) for dx, dy in path]
+    still = resize(_view(scene, 0, 0), (128, 128)).astype(float)
+    # Once the first 0.3 s of shifts are in (they must go back and forth to be undone).
+    shaken = np.mean([np.abs(resize(f, (128, 128)) - still)[INNER].mean() for f in frames[10:]])
+    undone = np.mean([np.abs(resize(f, (128, 128)) - still)[INNER].mean()
+                      for f in _stabilised(frames)[10:]])
+    assert shaken > 3 and undone < 0.4 * shaken
+
+
+def test_an_expansion_is_no_shift_and_is_left_alone() -> None:
+    # A loom, or a forward camera's flow: no translation explains it, so nothing is warped.
+    scene = _view(_scene(), 0, 0)
+    frames = [cv2.warpAffine(scene, cv2.getRotationMatrix2D((100, 140), 0, 1.04 ** k),
+                             (SIDE, SIDE), borderMode=cv2.BORDER_REFLECT) for k in range(8)]
+    assert all(np.array_equal(out, f) for out, f in zip(_stabilised(frames), frames,
+                                                        strict=True))
+
+
+def test_a_pan_goes_through_as_filmed() -> None:
+    scene = _scene(side=SIDE + 160)
+    frames = [np.clip(scene[40:40 + SIDE, 150 - k:150 - k + SIDE], 0, 255).astype(np.uint8)
+              for k in range(60)]  # 1 px a frame to the right for 2 s
+    out = _stabilised(frames)
+    # Its shifts all point one way: only the first is undone, and that offset decays. The
+    # image's speed does not ramp up (a ramp's growing response would read as a loom).
+    inner = (slice(40, -40), slice(40, -40))  # away from the warp's reflected border
+    speeds = [translation(a[inner].astype(np.float32), b[inner].astype(np.float32))[0]
+              for a, b in itertools.pairwise(out[2:])]
+    assert all(abs(v - 1.0) < 0.1 for v in speeds), speeds
+
+
+def test_a_shaken_approach_is_warned_with_it_and_missed_without(tmp_path: Path) -> None:
+    # The approach suite's shaken disc (docs/stimuli.md), seed 1, through a file as the
+    # suite writes it (seeds 1-4 are warned 2-6 frames early: docs/evaluation.md).
+    frames, regions = render("ttc-looming", size=(320, 240), frames=90, fps=30.0, seed=1,
+                             shake=0.008)
+    video = write_video(tmp_path / "shaken.mp4", list(frames), 30.0, "mp4v")
+    contact = regions[0][1]
+    shipped = load_params(REPO / "afvnn_cli" / "configs" / "forward-camera.yaml")
+    first = {}
+    for mode in ("none", "translation"):
+        params = replace(shipped, gaze_stabilisation=mode)
+        clip = load_frames(video, cache_dir=tmp_path / "cache", stabilise=mode != "none")
+        assert clip.stabilised is (mode != "none")
+        alarms = np.flatnonzero(run_clip(clip, [AFVNNModel(params)])[0].table["alarm"])
+        first[mode] = next((int(a) for a in alarms if a >= regions[0][0] - 10), None)
+    assert first["none"] is None or first["none"] > contact - 3
+    assert first["translation"] is not None and first["translation"] <= contact - 3
+    # The cache keeps the two decodes apart, and each is what decoding gives.
+    with VideoSource(video, stabilise=True) as source:
+        decoded = np.stack([f.gray for f in source])
+    assert np.array_equal(load_frames(video, cache_dir=tmp_path / "cache",
+                                      stabilise=True).frames, decoded)
+    assert not np.array_equal(load_frames(video, cache_dir=tmp_path / "cache").frames,
+                              decoded)
+    with pytest.raises(ParamError, match="not stabilised"):
+        run_clip(load_frames(video, cache_dir=tmp_path / "cache"),
+                 [AFVNNModel(replace(shipped, gaze_stabilisation="translation"))])
+
+
+def test_models_that_share_a_decode_must_agree(tmp_path: Path) -> None:
+    on = replace(load_params(REPO / "afvnn_cli" / "configs" / "table1.yaml"),
+                 gaze_stabilisation="translation")
+    frames = np.zeros((4, 128, 128), np.uint8)
+    with pytest.raises(ParamError, match="must share gaze_stabilisation; got afvnn "
+                                         "translation, lgmd none"):
+        run_in_memory(frames, [AFVNNModel(on), LgmdModel(LgmdParams())])
+    both = run_in_memory(frames, [AFVNNModel(on), LgmdModel(LgmdParams(
+        gaze_stabilisation="translation"))])
+    assert [r.frames for r in both] == [4, 4]
+    video = write_video(tmp_path / "v.avi", list(frames), 25.0)
+    res = CliRunner().invoke(cli, ["detect", str(video), "--model", "afvnn,lgmd",
+                                   "--set", "gaze_stabilisation=translation"],
+                             prog_name="afvnn")
+    assert res.exit_code == 2
+    assert res.stderr.strip().splitlines() == [
+        "afvnn: error: models read the video once and must share gaze_stabilisation; got "
+        "afvnn translation, lgmd none (give lgmd afvnn's: --set "
+        "lgmd.gaze_stabilisation=translation)"]
+    fixed = CliRunner().invoke(cli, ["detect", str(video), "--model", "afvnn,lgmd", "-q",
+                                     "--set", "gaze_stabilisation=translation",
+                                     "--set", "lgmd.gaze_stabilisation=translation"])
+    assert fixed.exit_code == 0, fixed.output
