@@ -10,7 +10,7 @@ import cv2
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from helpers import write_video
+from helpers import BAG_FPS, write_bag, write_video
 
 from afvnn_cli.cli.main import cli
 from afvnn_cli.errors import ParamError
@@ -19,7 +19,7 @@ from afvnn_cli.models.afvnn import AFVNNModel
 from afvnn_cli.models.lgmd import LgmdModel
 from afvnn_cli.models.lgmd_params import LgmdParams
 from afvnn_cli.params import load_params
-from afvnn_cli.pipeline import run_clip, run_in_memory
+from afvnn_cli.pipeline import run_bag, run_clip, run_in_memory
 from afvnn_cli.stabilise import GazeStabiliser, translation
 from afvnn_cli.synth import render
 from afvnn_cli.video import VideoSource, resize
@@ -152,3 +152,25 @@ def test_models_that_share_a_decode_must_agree(tmp_path: Path) -> None:
                                      "--set", "gaze_stabilisation=translation",
                                      "--set", "lgmd.gaze_stabilisation=translation"])
     assert fixed.exit_code == 0, fixed.output
+
+
+def test_every_source_stabilises_alike(tmp_path: Path) -> None:
+    # A shaken view as an array and as a ROS 2 bag (mono8, lossless): the same frames
+    # reach the model, and they are not the frames as filmed.
+    pytest.importorskip("mcap_ros2")
+    rng = np.random.default_rng(2)
+    scene, offset, frames = _scene(), np.zeros(2), []
+    for _ in range(30):
+        offset = 0.5 * offset + rng.normal(0, 1.5, 2)
+        dx, dy = np.clip(np.round(offset), -8, 8).astype(int)
+        frames.append(_view(scene, int(dx), int(dy)))
+    on = replace(load_params(REPO / "afvnn_cli" / "configs" / "table1.yaml"),
+                 gaze_stabilisation="translation")
+    bag = write_bag(tmp_path / "shaken.mcap", {"/camera/image_raw": "mono8"}, frames)
+    from_array = run_in_memory(np.stack(frames), [AFVNNModel(on)], fps=BAG_FPS)[0].table
+    from_bag = run_bag(bag, [AFVNNModel(on)], [()])[0].table
+    as_filmed = run_in_memory(np.stack(frames), [AFVNNModel(replace(
+        on, gaze_stabilisation="none"))], fps=BAG_FPS)[0].table
+    columns = ["membrane_potential", "medulla_sum"]
+    assert np.array_equal(from_array[columns].to_numpy(), from_bag[columns].to_numpy())
+    assert not np.allclose(from_array["medulla_sum"], as_filmed["medulla_sum"])
