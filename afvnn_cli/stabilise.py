@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import collections
 import math
+from collections.abc import Sequence
 
 import cv2
 import numpy as np
@@ -82,10 +83,13 @@ def translation(before: np.ndarray, after: np.ndarray) -> tuple[float, float] | 
     return float(warp[0, 2]), float(warp[1, 2])
 
 
-def _shifted(image: np.ndarray, dx: float, dy: float) -> np.ndarray:
-    """``image`` moved by ``(dx, dy)`` pixels, bilinear, its edges reflected."""
+def shifted(image: np.ndarray, shift: Sequence[float] | np.ndarray) -> np.ndarray:
+    """``image`` moved by ``shift`` = (dx, dy) pixels, sub-pixel, edges reflected.
+
+    Also the synthetic stimuli's camera shake (:mod:`afvnn_cli.synth`).
+    """
+    m = np.float32([[1, 0, shift[0]], [0, 1, shift[1]]])
     height, width = image.shape
-    m = np.float32([[1, 0, dx], [0, 1, dy]])
     return cv2.warpAffine(image, m, (width, height), flags=cv2.INTER_LINEAR,
                           borderMode=cv2.BORDER_REFLECT)
 
@@ -95,7 +99,7 @@ def explains(before: np.ndarray, after: np.ndarray, shift: tuple[float, float]) 
     m = max(1, round(before.shape[1] * MARGIN))
     inner = (slice(m, -m), slice(m, -m))
     change = np.abs(after - before)[inner].mean()
-    left = np.abs(after - _shifted(before, *shift))[inner].mean()
+    left = np.abs(after - shifted(before, shift))[inner].mean()
     return bool(left < EXPLAINED * change)
 
 
@@ -164,4 +168,4 @@ class GazeStabiliser:
                 self._offset += (shift[0] * width / judge[0], shift[1] * height / judge[1])
         if not self._offset.any():
             return image
-        return _shifted(image, -self._offset[0], -self._offset[1])
+        return shifted(image, -self._offset)

@@ -40,6 +40,17 @@ def _view(scene: np.ndarray, dx: int, dy: int) -> np.ndarray:
         np.uint8)
 
 
+def _shaken(scene: np.ndarray, n: int, seed: int) -> list[np.ndarray]:
+    """``n`` views of ``scene`` by a hand-held camera: whole-pixel AR(1) jumps (the suite's)."""
+    rng = np.random.default_rng(seed)
+    offset, frames = np.zeros(2), []
+    for _ in range(n):
+        offset = 0.5 * offset + rng.normal(0, 1.5, 2)
+        dx, dy = np.clip(np.round(offset), -8, 8).astype(int)
+        frames.append(_view(scene, int(dx), int(dy)))
+    return frames
+
+
 def _stabilised(frames: list[np.ndarray], fps: float = 30.0) -> list[np.ndarray]:
     stabiliser = GazeStabiliser((128, 128), fps)
     return [stabiliser.step(f) for f in frames]
@@ -63,13 +74,8 @@ def test_a_still_view_is_passed_through_untouched() -> None:
 def test_a_shake_is_undone_before_the_resize() -> None:
     # A hand-held camera: the view jumps back and forth by a pixel or two (AR(1), as the
     # suite's shake), for 2 s at 30 fps.
-    rng = np.random.default_rng(1)
-    offset, path = np.zeros(2), []
-    for _ in range(60):
-        offset = 0.5 * offset + rng.normal(0, 1.5, 2)
-        path.append(np.clip(np.round(offset), -8, 8).astype(int))
     scene = _scene()
-    frames = [_view(scene, int(dx), int(dy)) for dx, dy in path]
+    frames = _shaken(scene, 60, seed=1)
     still = resize(_view(scene, 0, 0), (128, 128)).astype(float)
     # Once the first 0.3 s of shifts are in (they must go back and forth to be undone).
     shaken = np.mean([np.abs(resize(f, (128, 128)) - still)[INNER].mean() for f in frames[10:]])
@@ -158,12 +164,7 @@ def test_every_source_stabilises_alike(tmp_path: Path) -> None:
     # A shaken view as an array and as a ROS 2 bag (mono8, lossless): the same frames
     # reach the model, and they are not the frames as filmed.
     pytest.importorskip("mcap_ros2")
-    rng = np.random.default_rng(2)
-    scene, offset, frames = _scene(), np.zeros(2), []
-    for _ in range(30):
-        offset = 0.5 * offset + rng.normal(0, 1.5, 2)
-        dx, dy = np.clip(np.round(offset), -8, 8).astype(int)
-        frames.append(_view(scene, int(dx), int(dy)))
+    frames = _shaken(_scene(), 30, seed=2)
     on = replace(load_params(REPO / "afvnn_cli" / "configs" / "table1.yaml"),
                  gaze_stabilisation="translation")
     bag = write_bag(tmp_path / "shaken.mcap", {"/camera/image_raw": "mono8"}, frames)

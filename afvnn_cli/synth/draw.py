@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator
 
-import cv2
 import numpy as np
 
 
@@ -103,14 +102,6 @@ def shake_shifts(rng: np.random.Generator, sigma: float, corr: float) -> Iterato
     while True:
         yield shift
         shift = corr * shift + math.sqrt(1 - corr * corr) * sigma * rng.standard_normal(2)
-
-
-def shifted(image: np.ndarray, shift: np.ndarray) -> np.ndarray:
-    """``image`` moved by ``shift`` = (dx, dy) pixels, sub-pixel, edges reflected."""
-    m = np.float32([[1, 0, shift[0]], [0, 1, shift[1]]])
-    height, width = image.shape
-    return cv2.warpAffine(image, m, (width, height), flags=cv2.INTER_LINEAR,
-                          borderMode=cv2.BORDER_REFLECT)
 
 
 def finish(image: np.ndarray, rng: np.random.Generator, noise: float) -> np.ndarray:

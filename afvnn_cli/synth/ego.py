@@ -28,8 +28,9 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from afvnn_cli.stabilise import shifted
 from afvnn_cli.synth.base import Scene
-from afvnn_cli.synth.draw import finish, grid, noise_texture, paint, rect, shake_shifts, shifted
+from afvnn_cli.synth.draw import finish, grid, noise_texture, paint, rect, shake_shifts
 from afvnn_cli.synth.mipmap import Mipmap, band, footprint
 from afvnn_cli.synth.spec import Clip, param
 from afvnn_cli.synth.timed import Jitter, Timing, contact_time, focal, image_size, timed_regions

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from afvnn_cli.stabilise import shifted
 from afvnn_cli.synth.approach import Approach, contact_frame, half_size
 from afvnn_cli.synth.base import Textured, textured_background
 from afvnn_cli.synth.draw import (
@@ -28,7 +29,6 @@ from afvnn_cli.synth.draw import (
     paint,
     rect,
     shake_shifts,
-    shifted,
 )
 from afvnn_cli.synth.spec import Clip, param
 

@@ -24,8 +24,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from afvnn_cli.stabilise import shifted
 from afvnn_cli.synth.base import Textured, textured_background
-from afvnn_cli.synth.draw import finish, grid, paint, shake_shifts, shape, shifted
+from afvnn_cli.synth.draw import finish, grid, paint, shake_shifts, shape
 from afvnn_cli.synth.ground import Ball, ball_frames
 from afvnn_cli.synth.spec import Clip, param
 
