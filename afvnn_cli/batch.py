@@ -86,6 +86,8 @@ class VideoResult:
     regions: list[Region] = field(default_factory=list)
     seconds: float = 0.0
     outputs: dict[str, str] = field(default_factory=dict)
+    #: The retina it ended on, where it may pool (:meth:`RunResult.retina_pool`).
+    retina_pool: dict[str, int] | None = None
     error: str | None = None
     interrupted: bool = False
     model: str = PRIMARY
@@ -217,6 +219,7 @@ def evaluate_video(task: VideoTask, progress: Progress | None = None,
             result.frame_count = run.info.frame_count
             result.regions = [(int(a), int(b)) for a, b in run.regions]
             result.outputs = written[result.model]
+            result.retina_pool = run.retina_pool()
             result.error = run.error
             result.interrupted = run.interrupted
     seconds = time.perf_counter() - start
@@ -271,7 +274,8 @@ def video_row(entry: Entry, results: Sequence[VideoResult] | None, models: Seque
     # The models ran over one decode: frames, fps, time and any error are shared.
     first = results[0]
     record.frames, record.fps, record.seconds = first.frames, first.fps, round(first.seconds, 3)
-    record.models = {m: ModelResult([list(r) for r in result.regions], dict(result.outputs))
+    record.models = {m: ModelResult([list(r) for r in result.regions], dict(result.outputs),
+                                    retina_pool=result.retina_pool)
                      for m, result in zip(models, results, strict=True)}
     scores: dict[str, VideoScore] = {}
     if first.error:

@@ -105,6 +105,22 @@ class RunResult:
         return (f"RunResult(source={self.info.source!r}, model={self.info.model!r}, "
                 f"frames={self.frames}, regions={self.regions}{state})")
 
+    def retina_pool(self) -> dict[str, int] | None:
+        """The retina the run ended on: ``{"pixels": per photoreceptor side, "from_frame"}``.
+
+        None where the model's retina cannot pool (``retina_pool_below_fps`` is 0, or the
+        model has no retina) or no frame was processed. With ``retina_pool_rate: steps`` the
+        model may switch once, a few steps into the stream; ``from_frame`` says where.
+        """
+        if "retina_pool" not in self.columns or not self.rows:
+            return None
+        column = self.columns.index("retina_pool")
+        pixels = int(self.rows[-1][column])
+        first = len(self.rows)
+        while first > 0 and self.rows[first - 1][column] == pixels:
+            first -= 1
+        return {"pixels": pixels, "from_frame": first}
+
     def plot(self, true_regions: list[tuple[int, int]] | None = None) -> Figure:
         """The matplotlib figure of this run, as ``--plot`` draws it into the PNG.
 

@@ -53,6 +53,7 @@ def reusable(doc: Document, tasks: Sequence[VideoTask],
         out[task.name] = [
             VideoResult(task.name, task.path, frames=old.frames, fps=old.fps,
                         regions=[(a, b) for a, b in r.detected], seconds=old.seconds,
-                        outputs=dict(r.outputs), error=old.error, model=m)
+                        outputs=dict(r.outputs), retina_pool=r.retina_pool,
+                        error=old.error, model=m)
             for m, r in zip(task.models, mine, strict=True)]
     return out

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from helpers import ground_approach_frames, write_video
+from helpers import ground_approach_frames, write_labels_csv, write_video
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Rectangle
 
@@ -95,28 +95,59 @@ def test_detect_json_summary(clips: Path, tmp_path: Path) -> None:
     assert "metrics" not in saved["models"]["afvnn"] and saved["outputs"] == [str(path)]
 
 
-def test_detect_says_which_retina_ran(tmp_path: Path) -> None:
-    # forward-camera pools 2x2 pixels below 20 fps of the network's steps; table1 never.
+def _paced(folder: Path) -> dict[Path, dict[str, int]]:
+    """Three videos of one approach and the retina forward-camera ends on for each.
+
+    forward-camera pools 2x2 pixels below 20 fps of the network's steps; table1 never.
+    """
+    folder.mkdir(exist_ok=True)
     rng = np.random.default_rng(0)
     frames = [np.clip(f + rng.normal(0, 3, f.shape), 0, 255).astype(np.uint8)
               for f in ground_approach_frames(40)]
-    slow = write_video(tmp_path / "slow.avi", frames, 12.5)
-    fast = write_video(tmp_path / "fast.avi", frames, 25.0)
+    slow = write_video(folder / "slow.avi", frames, 12.5)
+    fast = write_video(folder / "fast.avi", frames, 25.0)
     # 15 fps content in a 30 fps file: the network steps at 15 fps once 8 gaps are seen.
-    doubled = write_video(tmp_path / "doubled.avi", [frames[i // 2] for i in range(80)], 30.0)
-    expected = {slow: ({"pixels": 2, "from_frame": 0}, True),
-                fast: ({"pixels": 1, "from_frame": 0}, False),
-                doubled: ({"pixels": 2, "from_frame": 16}, True)}
-    for video, (pool, said) in expected.items():
+    doubled = write_video(folder / "doubled.avi", [frames[i // 2] for i in range(80)], 30.0)
+    return {slow: {"pixels": 2, "from_frame": 0}, fast: {"pixels": 1, "from_frame": 0},
+            doubled: {"pixels": 2, "from_frame": 16}}
+
+
+def test_detect_says_which_retina_ran(tmp_path: Path) -> None:
+    paced = _paced(tmp_path)
+    for video, pool in paced.items():
         res = invoke("detect", str(video), "--params", "forward-camera", "--json", "-")
         assert res.exit_code == 0, res.output
         assert json.loads(res.stdout)["models"]["afvnn"]["retina_pool"] == pool, video.name
         line = f"retina pooled 2x2 pixels per photoreceptor from frame {pool['from_frame']}"
-        assert (line in res.stderr) is said, res.stderr
+        assert (line in res.stderr) is (pool["pixels"] == 2), res.stderr
+    slow = next(iter(paced))
     res = invoke("detect", str(slow), "--json", "-", "--model", "afvnn,lgmd")
     models = json.loads(res.stdout)["models"]
     assert "retina_pool" not in models["afvnn"] and "retina_pool" not in models["lgmd"]
     assert "retina pooled" not in res.stderr
+
+
+def test_batch_says_which_retina_ran(tmp_path: Path) -> None:
+    paced = _paced(tmp_path / "videos")
+    labels = write_labels_csv(tmp_path / "labels.csv", [(v.name, 30, 39) for v in paced])
+    doc = tmp_path / "results.json"
+    both = ("--params", "forward-camera", "--model", "afvnn,lgmd",
+            "--set", "lgmd.gaze_stabilisation=translation", "--labels", str(labels))
+    res = invoke("batch", str(tmp_path / "videos"), *both, "--jobs", "2", "--json", str(doc))
+    assert res.exit_code == 0, res.output
+    videos = {v["name"]: v["models"] for v in json.loads(doc.read_text())["videos"]}
+    assert {name: m["afvnn"]["retina_pool"] for name, m in videos.items()} == {
+        video.name: pool for video, pool in paced.items()}
+    assert not any("retina_pool" in m["lgmd"] for m in videos.values())
+    # A resumed batch keeps what the finished videos said.
+    res = invoke("batch", str(tmp_path / "videos"), *both, "--json", str(doc), "--resume")
+    assert res.exit_code == 0, res.output
+    assert {v["name"]: v["models"] for v in json.loads(doc.read_text())["videos"]} == videos
+    table1 = tmp_path / "table1.json"
+    assert invoke("batch", str(tmp_path / "videos"), "--labels", str(labels),
+                  "--json", str(table1)).exit_code == 0
+    assert not any("retina_pool" in v["models"]["afvnn"]
+                   for v in json.loads(table1.read_text())["videos"])
 
 
 def test_batch_json_dash_prints_the_document(clips: Path) -> None:

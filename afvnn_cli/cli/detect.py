@@ -38,23 +38,6 @@ def _rate(result: RunResult) -> float | None:
     return result.frames / result.seconds if result.seconds > 0 else None
 
 
-def retina_pool(result: RunResult) -> tuple[int, int] | None:
-    """``(pixels per photoreceptor side, first frame)`` of the retina the run ended on.
-
-    None where the model's retina cannot pool (``retina_pool_below_fps`` is 0, or the
-    model has no retina) or no frame was processed. With ``retina_pool_rate: steps`` the
-    model may switch once, a few steps into the stream; the frame says where.
-    """
-    if "retina_pool" not in result.columns or not result.rows:
-        return None
-    column = result.columns.index("retina_pool")
-    pixels = int(result.rows[-1][column])
-    first = len(result.rows)
-    while first > 0 and result.rows[first - 1][column] == pixels:
-        first -= 1
-    return pixels, first
-
-
 def print_summary(result: RunResult, console: Console) -> None:
     """Frames, processing speed and collision regions, as a rich table."""
     rate = _rate(result) or float("inf")
@@ -63,12 +46,13 @@ def print_summary(result: RunResult, console: Console) -> None:
         f"[bold]{result.info.source}[/]: {result.frames} frames (video {fps} fps), "
         f"processed at {rate:,.0f} frames/s"
     )
-    pool = retina_pool(result)
-    if pool is not None and pool[0] > 1:
+    pool = result.retina_pool()
+    if pool is not None and pool["pixels"] > 1:
         # A slow video runs a coarser retina (retina_pool_below_fps): say so, since it
         # changes what the model resolves.
-        console.print(f"retina pooled {pool[0]}x{pool[0]} pixels per photoreceptor from "
-                      f"frame {pool[1]} (slow video: retina_pool_below_fps)")
+        console.print(f"retina pooled {pool['pixels']}x{pool['pixels']} pixels per "
+                      f"photoreceptor from frame {pool['from_frame']} (slow video: "
+                      "retina_pool_below_fps)")
     if result.partial:
         why = "interrupted" if result.interrupted else "video damaged"
         console.print(f"[yellow]partial result ({why}): outputs hold the frames processed[/]")
@@ -96,7 +80,7 @@ def json_summary(results: list[RunResult], truth: list[Region] | None,
     ``frames_per_s`` times the pass over the frames (decoding, models, per-frame
     writes), as the human summary does; ``metrics`` is there with ``--labels``
     (the batch report's per-video figures); ``retina_pool`` where the retina may pool
-    (:func:`retina_pool`).
+    (:meth:`RunResult.retina_pool`).
     """
     first = results[0]
     models = {}
@@ -106,9 +90,9 @@ def json_summary(results: list[RunResult], truth: list[Region] | None,
                         for a, b in r.regions],
             "alarmed_frames": sum(b - a + 1 for a, b in r.regions),
         }
-        pool = retina_pool(r)
+        pool = r.retina_pool()
         if pool is not None:
-            mine["retina_pool"] = {"pixels": pool[0], "from_frame": pool[1]}
+            mine["retina_pool"] = pool
         if truth is not None:
             mine["metrics"] = score_to_dict(score_video(truth, r.regions, r.frames, r.info.fps))
         models[r.info.model] = mine

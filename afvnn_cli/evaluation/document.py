@@ -54,11 +54,16 @@ class Status(str, enum.Enum):
 
 @dataclass
 class ModelResult:
-    """One model's part of a video: its alarm regions, output files and metrics."""
+    """One model's part of a video: its alarm regions, output files and metrics.
+
+    ``retina_pool`` says which retina it ended on, where the retina may pool
+    (``retina_pool_below_fps``; :meth:`afvnn_cli.pipeline.RunResult.retina_pool`).
+    """
 
     detected: list[list[int]] = field(default_factory=list)
     outputs: dict[str, str] = field(default_factory=dict)
     metrics: Metrics | None = None
+    retina_pool: dict[str, int] | None = None
 
 
 @dataclass
@@ -157,9 +162,15 @@ _PER_MODEL = ("detected", "outputs", "metrics")
 def _video_json(v: VideoRecord) -> dict[str, Any]:
     return {"name": v.name, "status": v.status.value, "frames": v.frames, "fps": v.fps,
             "seconds": v.seconds, "truth": v.truth, "error": v.error,
-            "models": {m: {"detected": r.detected, "outputs": r.outputs, "metrics": r.metrics}
-                       for m, r in v.models.items()},
+            "models": {m: _model_json(r) for m, r in v.models.items()},
             "source": v.source}
+
+
+def _model_json(r: ModelResult) -> dict[str, Any]:
+    mine: dict[str, Any] = {"detected": r.detected, "outputs": r.outputs, "metrics": r.metrics}
+    if r.retina_pool is not None:  # as in detect --json: only where the retina may pool
+        mine["retina_pool"] = r.retina_pool
+    return mine
 
 
 def _video_from(v: Mapping[str, Any], models: Sequence[str]) -> VideoRecord:
@@ -168,7 +179,8 @@ def _video_from(v: Mapping[str, Any], models: Sequence[str]) -> VideoRecord:
     return VideoRecord(
         name=v["name"], status=Status(v["status"]), frames=v["frames"], fps=v["fps"],
         seconds=v["seconds"], truth=v["truth"], error=v["error"], source=v.get("source"),
-        models={m: ModelResult(**{k: r[k] for k in _PER_MODEL}) for m, r in per_model.items()})
+        models={m: ModelResult(**{k: r[k] for k in _PER_MODEL}, retina_pool=r.get("retina_pool"))
+                for m, r in per_model.items()})
 
 
 # --- building ---------------------------------------------------------------------------
