@@ -8,7 +8,8 @@ strongly as a small looming object's edges, so a shaken approach is missed
 whole image's translation from each frame to the next and warps the frame back.
 
 The shift is estimated on the frame shrunk to the model's size, but undone on the
-decoded gray frame at its own resolution, before the resize to the model's frames
+decoded gray frame at its own resolution (a large one first shrunk by a whole factor,
+:data:`WORK_SCALE`), before the resize to the model's frames
 (:func:`afvnn_cli.video.make_frame`), because a warp resamples: on the model's
 128 x 128 frames the resampling blurs the texture by a different amount in every
 frame, and the correlators read that as motion. At the source's resolution the
@@ -31,6 +32,19 @@ CHOICES = ("none", "translation")
 #: to this many times the model's size, where the resampling of the shift's own warp does
 #: not hide how much of the change it explains.
 JUDGE_SCALE = 2
+#: Both frames are blurred by this Gaussian sigma, in pixels of the judged frame (one
+#: pixel of the model's), for :func:`explains` to compare: sensor noise changes
+#: every pixel of every frame, and no shift explains it. Unblurred, a small true shift's
+#: change is mostly noise, and a fifth of the shaken disc's shifts were refused; each
+#: refusal leaves a jump of the whole image in the model's frames (docs/model.md).
+JUDGE_BLUR = 2.0
+#: A source at least twice this many times the model's size on both sides is first
+#: shrunk by a whole factor, to no less than this on either, and warped there. At the
+#: suite's 320 x 240 (2.5 and 1.9 times the model's sides) the final resize already
+#: averages the warp's resampling away; stabilising a 1920 x 1080 frame at its own size
+#: cost 2.5x as much (docs/performance.md). A source under 512 pixels on either side
+#: (the suites', 18 of the 24 shared real clips) is left as it was.
+WORK_SCALE = 2
 #: A shift is undone only where it explains the frame's change: the mean |difference|
 #: from the last frame, once shifted, below this fraction of what it was. A forward
 #: camera's flow or a loom is not a translation, and undoing a shift read from it
@@ -95,7 +109,10 @@ def shifted(image: np.ndarray, shift: Sequence[float] | np.ndarray) -> np.ndarra
 
 
 def explains(before: np.ndarray, after: np.ndarray, shift: tuple[float, float]) -> bool:
-    """Whether ``shift`` explains the change from ``before`` to ``after`` (:data:`EXPLAINED`)."""
+    """Whether ``shift`` explains the change from ``before`` to ``after`` (:data:`EXPLAINED`).
+
+    Away from the border; the stabiliser gives it both frames blurred by :data:`JUDGE_BLUR`.
+    """
     m = max(1, round(before.shape[1] * MARGIN))
     inner = (slice(m, -m), slice(m, -m))
     change = np.abs(after - before)[inner].mean()
@@ -117,6 +134,17 @@ def back_and_forth(shifts: np.ndarray) -> bool:
     return bool(mean <= SHAKE_RATIO * np.sqrt((shifts ** 2).sum(axis=1).mean()))
 
 
+def shrink_factor(source: tuple[int, int], least: tuple[float, float]) -> int:
+    """The whole factor a ``source`` (width, height) is shrunk by, to no less than ``least``.
+
+    Examples
+    --------
+    >>> shrink_factor((1920, 1080), (256, 256)), shrink_factor((640, 480), (256, 256))
+    (4, 1)
+    """
+    return int(max(1, min(source[0] // least[0], source[1] // least[1])))
+
+
 class GazeStabiliser:
     """Per stream: each gray frame warped back by the camera's shake so far.
 
@@ -131,15 +159,20 @@ class GazeStabiliser:
     Parameters
     ----------
     size
-        The model's frame ``(width, height)``; the shift is estimated at that size and
-        judged at :data:`JUDGE_SCALE` times it (at most the source's own size).
+        The model's frame ``(width, height)``; the shift is estimated at that size,
+        judged at :data:`JUDGE_SCALE` times it (at most the source's own size) and undone
+        on the source shrunk as :data:`WORK_SCALE` says.
     fps
         The source's frame rate, for :data:`MEMORY_S` (None: :data:`DEFAULT_FPS`).
+    work_scale
+        :data:`WORK_SCALE`, for measuring what it saves.
     """
 
-    def __init__(self, size: tuple[int, int], fps: float | None):
+    def __init__(self, size: tuple[int, int], fps: float | None,
+                 work_scale: float = WORK_SCALE):
         self._size = size
         self._judge = (size[0] * JUDGE_SCALE, size[1] * JUDGE_SCALE)
+        self._work = (size[0] * work_scale, size[1] * work_scale)
         self._leak = math.exp(-1.0 / ((fps or DEFAULT_FPS) * MEMORY_S))
         self._offset = np.zeros(2)
         self._last: tuple[np.ndarray, np.ndarray] | None = None
@@ -148,12 +181,21 @@ class GazeStabiliser:
         self._recent: collections.deque[tuple[float, float]] = collections.deque(maxlen=span)
 
     def step(self, image: np.ndarray) -> np.ndarray:
-        """The uint8 gray ``image`` (its own size) stabilised; the first frame as it is."""
+        """The uint8 gray ``image`` stabilised (the first frame unwarped).
+
+        Returned at its own size, or shrunk by a whole factor (:data:`WORK_SCALE`).
+        """
         height, width = image.shape
+        factor = shrink_factor((width, height), self._work)
+        if factor > 1:
+            width, height = width // factor, height // factor
+            image = cv2.resize(image, (width, height), interpolation=cv2.INTER_AREA)
         judge = (min(width, self._judge[0]), min(height, self._judge[1]))
         judged = (cv2.resize(image, judge, interpolation=cv2.INTER_AREA)
                   if judge != (width, height) else image).astype(np.float32)
         estimated = cv2.resize(judged, self._size, interpolation=cv2.INTER_AREA)
+        # Blurred once here, as the next frame's "before" too.
+        judged = cv2.GaussianBlur(judged, (0, 0), JUDGE_BLUR)
         last, self._last = self._last, (judged, estimated)
         if last is None or last[0].shape != judged.shape:
             return image

@@ -1,18 +1,23 @@
 """What gaze stabilisation costs per frame, against making the frame without it, side by side.
 
 Makes the model's 128x128 frames (:func:`afvnn_cli.video.make_frame`: gray, resize) from
-300 frames of a shaking textured view at 320x240 (the approach suite's size) and 640x480,
-without and with a :class:`~afvnn_cli.stabilise.GazeStabiliser`, and steps
-``forward-camera``'s model on the 128x128 frames for scale. All interleaved over
-``--repeats`` rounds so that the machine's load falls on all alike. Prints the median
-milliseconds per frame::
+300 frames of a shaking textured view at 320x240 (the approach suite's size), 640x480,
+1280x720 and 1920x1080, without and with a :class:`~afvnn_cli.stabilise.GazeStabiliser`,
+and for the views it shrinks first (:data:`~afvnn_cli.stabilise.WORK_SCALE`) with one that
+warps at the source's own size, as round 10's did; and steps ``forward-camera``'s model
+on the 128x128 frames for scale. All interleaved over ``--repeats`` rounds so that the
+machine's load falls on all alike. With ``--real DIR`` (by default the shared real
+clips beside the repository, when they are there; read in place, never copied) the
+first 150 frames of each of its clips are timed too, in two groups: those the stabiliser
+leaves at their size and those it shrinks first. Prints the median milliseconds per frame::
 
-    python benchmarks/stabilise_cost.py [--repeats 5]
+    python benchmarks/stabilise_cost.py [--repeats 5] [--real DIR]
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import statistics
 import time
 from collections.abc import Callable
@@ -21,13 +26,16 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from afvnn_cli import stabilise
+from afvnn_cli.batch import find_videos
 from afvnn_cli.models.afvnn import AFVNNModel
 from afvnn_cli.params import load_params
-from afvnn_cli.stabilise import GazeStabiliser
-from afvnn_cli.video import make_frame
+from afvnn_cli.video import gray, make_frame
 
 REPO = Path(__file__).resolve().parents[1]
+REAL = REPO.parent / "shared" / "data" / "real-clips"
 FRAMES = 300
+REAL_FRAMES = 150
 
 
 def shaken(width: int, height: int, seed: int = 0) -> list[np.ndarray]:
@@ -43,44 +51,84 @@ def shaken(width: int, height: int, seed: int = 0) -> list[np.ndarray]:
     return out
 
 
-def per_frame(go: Callable[[], None]) -> float:
+def real_clips(folder: Path) -> list[tuple[list[np.ndarray], float]]:
+    """The first REAL_FRAMES gray frames and the frame rate of each video in ``folder``."""
+    clips = []
+    for path in find_videos(folder):
+        capture = cv2.VideoCapture(str(path))
+        images = []
+        while len(images) < REAL_FRAMES:
+            ok, image = capture.read()
+            if not ok:
+                break
+            images.append(gray(image))
+        clips.append((images, capture.get(cv2.CAP_PROP_FPS) or 30.0))
+        capture.release()
+    return clips
+
+
+def per_frame(go: Callable[[], int]) -> float:
     start = time.perf_counter()
-    go()
-    return (time.perf_counter() - start) / FRAMES * 1000
+    frames = go()
+    return (time.perf_counter() - start) / frames * 1000
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--real", type=Path, default=REAL if REAL.is_dir() else None)
     args = ap.parse_args()
     size = (128, 128)
-    views = {f"{w}x{h}": shaken(w, h) for w, h in ((320, 240), (640, 480))}
+    views = {f"{w}x{h}": shaken(w, h) for w, h in ((320, 240), (640, 480), (1280, 720),
+                                                   (1920, 1080))}
     params = load_params(REPO / "afvnn_cli" / "configs" / "forward-camera.yaml")
     small = [make_frame(i, i / 30, f, size).gray for i, f in enumerate(views["320x240"])]
 
-    def frames(images: list[np.ndarray], stabilise: bool) -> Callable[[], None]:
-        def go() -> None:
-            stabiliser = GazeStabiliser(size, 30.0) if stabilise else None
-            for i, image in enumerate(images):
-                make_frame(i, i / 30, image, size, stabiliser=stabiliser)
+    def frames(clips: list[tuple[list[np.ndarray], float]],
+               work_scale: float | None) -> Callable[[], int]:
+        """Make the frames, stabilised at up to ``work_scale`` times the model's size."""
+        def go() -> int:
+            for images, fps in clips:
+                stabiliser = (None if work_scale is None
+                              else stabilise.GazeStabiliser(size, fps, work_scale))
+                for i, image in enumerate(images):
+                    make_frame(i, i / fps, image, size, stabiliser=stabiliser)
+            return sum(len(images) for images, _ in clips)
         return go
 
-    def model() -> None:
+    def model() -> int:
         m = AFVNNModel(params)
         m.set_frame_rate(30.0)
         for f in small:
             m.step(f[None])
+        return len(small)
 
-    variants: dict[str, Callable[[], None]] = {}
-    for name, images in views.items():
-        variants[f"{name}: gray + resize"] = frames(images, False)
-        variants[f"{name}: gray + stabilise + resize"] = frames(images, True)
+    least = (size[0] * stabilise.WORK_SCALE, size[1] * stabilise.WORK_SCALE)
+
+    def shrunk(image: np.ndarray) -> bool:
+        return stabilise.shrink_factor((image.shape[1], image.shape[0]), least) > 1
+
+    groups = {name: [(images, 30.0)] for name, images in views.items()}
+    if args.real is not None:
+        clips = real_clips(args.real)
+        for name, mine in (("real clips left at their size", False),
+                           ("real clips shrunk first", True)):
+            chosen = [c for c in clips if shrunk(c[0][0]) is mine]
+            if chosen:
+                groups[f"{name} ({len(chosen)})"] = chosen
+    variants: dict[str, Callable[[], int]] = {}
+    for name, clips_ in groups.items():
+        variants[f"{name}: gray + resize"] = frames(clips_, None)
+        variants[f"{name}: gray + stabilise + resize"] = frames(clips_, stabilise.WORK_SCALE)
+        if any(shrunk(images[0]) for images, _ in clips_):
+            variants[f"{name}: the same, warped at the source's own size"] = frames(
+                clips_, math.inf)
     variants["forward-camera's model on the 128x128 frames"] = model
     times: dict[str, list[float]] = {k: [] for k in variants}
     for _ in range(args.repeats):
         for name, go in variants.items():
             times[name].append(per_frame(go))
-    print(f"| making a frame ({FRAMES} frames, {args.repeats} repeats, medians) | ms per frame |")
+    print(f"| making a frame ({args.repeats} repeats, medians) | ms per frame |")
     print("|---|---|")
     for name, values in times.items():
         print(f"| {name} | {statistics.median(values):.3f} |")

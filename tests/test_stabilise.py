@@ -19,7 +19,7 @@ from afvnn_cli.models.afvnn import AFVNNModel
 from afvnn_cli.models.lgmd import LgmdModel
 from afvnn_cli.models.lgmd_params import LgmdParams
 from afvnn_cli.params import load_params
-from afvnn_cli.pipeline import run_bag, run_clip, run_in_memory
+from afvnn_cli.pipeline import run_bag, run_clip, run_in_memory, run_live
 from afvnn_cli.stabilise import GazeStabiliser, translation
 from afvnn_cli.synth import render
 from afvnn_cli.video import VideoSource, resize
@@ -84,6 +84,29 @@ def test_a_shake_is_undone_before_the_resize() -> None:
     assert shaken > 3 and undone < 0.4 * shaken
 
 
+def test_a_large_source_is_shrunk_by_a_whole_factor_before_the_warp() -> None:
+    # Frames of 4 times the model's size and more are shrunk to twice it first (here 4 x 4
+    # pixels into 1): the model's frames come out as if warped at the source's own size.
+    frames = [cv2.resize(f, (4 * SIDE, 4 * SIDE), interpolation=cv2.INTER_CUBIC)
+              for f in _shaken(_scene(), 30, seed=2)]
+    shrunk = GazeStabiliser((128, 128), 30.0).step
+    at_source = GazeStabiliser((128, 128), 30.0, work_scale=np.inf).step
+    pairs = [(shrunk(f), at_source(f)) for f in frames]
+    assert {a.shape for a, _ in pairs} == {(256, 256)}
+    assert {b.shape for _, b in pairs} == {(1024, 1024)}
+    gaps = [np.abs(resize(a, (128, 128)).astype(float) - resize(b, (128, 128)))[INNER].mean()
+            for a, b in pairs]
+
+    def change(views: list[np.ndarray]) -> float:
+        """The mean |difference| of successive model frames after the first 0.3 s."""
+        small = [resize(v, (128, 128)).astype(float) for v in views[10:]]
+        return float(np.mean([np.abs(b - a)[INNER].mean()
+                              for a, b in itertools.pairwise(small)]))
+
+    shaken = change(frames)
+    assert change([a for a, _ in pairs]) < 0.4 * shaken and max(gaps) < 0.1 * shaken
+
+
 def test_an_expansion_is_no_shift_and_is_left_alone() -> None:
     # A loom, or a forward camera's flow: no translation explains it, so nothing is warped.
     scene = _view(_scene(), 0, 0)
@@ -107,11 +130,11 @@ def test_a_pan_goes_through_as_filmed() -> None:
 
 
 def test_a_shaken_approach_is_warned_with_it_and_missed_without(tmp_path: Path) -> None:
-    # The approach suite's shaken disc (docs/stimuli.md), seed 1, through a file as the
-    # suite writes it (seeds 1-4 are warned 2-6 frames early: docs/evaluation.md).
-    frames, regions = render("ttc-looming", size=(320, 240), frames=90, fps=30.0, seed=1,
+    # The approach suite's shaken disc at 60 fps (docs/stimuli.md), seed 1, through a file
+    # as the suite writes it (seeds 1-12 are warned 3-6 frames early: docs/evaluation.md).
+    frames, regions = render("ttc-looming", size=(320, 240), frames=180, fps=60.0, seed=1,
                              shake=0.008)
-    video = write_video(tmp_path / "shaken.mp4", list(frames), 30.0, "mp4v")
+    video = write_video(tmp_path / "shaken.mp4", list(frames), 60.0, "mp4v")
     contact = regions[0][1]
     shipped = load_params(REPO / "afvnn_cli" / "configs" / "forward-camera.yaml")
     first = {}
@@ -161,8 +184,9 @@ def test_models_that_share_a_decode_must_agree(tmp_path: Path) -> None:
 
 
 def test_every_source_stabilises_alike(tmp_path: Path) -> None:
-    # A shaken view as an array and as a ROS 2 bag (mono8, lossless): the same frames
-    # reach the model, and they are not the frames as filmed.
+    # A shaken view as an array, as a ROS 2 bag (mono8, lossless) and as a live feed (deep
+    # enough to drop nothing): the same frames reach the model, and they are not the
+    # frames as filmed.
     pytest.importorskip("mcap_ros2")
     frames = _shaken(_scene(), 30, seed=2)
     on = replace(load_params(REPO / "afvnn_cli" / "configs" / "table1.yaml"),
@@ -170,8 +194,11 @@ def test_every_source_stabilises_alike(tmp_path: Path) -> None:
     bag = write_bag(tmp_path / "shaken.mcap", {"/camera/image_raw": "mono8"}, frames)
     from_array = run_in_memory(np.stack(frames), [AFVNNModel(on)], fps=BAG_FPS)[0].table
     from_bag = run_bag(bag, [AFVNNModel(on)], [()])[0].table
+    live = run_live(iter(frames), [AFVNNModel(on)], fps=BAG_FPS, depth=len(frames))[0]
     as_filmed = run_in_memory(np.stack(frames), [AFVNNModel(replace(
         on, gaze_stabilisation="none"))], fps=BAG_FPS)[0].table
     columns = ["membrane_potential", "medulla_sum"]
     assert np.array_equal(from_array[columns].to_numpy(), from_bag[columns].to_numpy())
+    assert live.dropped == 0
+    assert np.array_equal(from_array[columns].to_numpy(), live.table[columns].to_numpy())
     assert not np.allclose(from_array["medulla_sum"], as_filmed["medulla_sum"])

@@ -65,8 +65,11 @@
 #   frame's change and the last 0.3 s of shifts go back and forth. The suite's shaken discs,
 #   seeds 1-4, 30 and 60 fps: all 8 hit, 6 >= 3 frames before contact (2-6), against one
 #   hit, at contact. Every alarmed frame of the 24 real clips, and of their 11 perturbed
-#   versions, is the same; the suites' negatives alarmed are the same. It costs 4-7x the
-#   model's time per frame (docs/performance.md). Runs with LGMD need
+#   versions, is the same; the suites' negatives alarmed are the same. Round 11 judges the
+#   shift on blurred frames, so that sensor noise does not refuse small true shifts: the
+#   shaken disc at 60 fps is warned >= 3 frames early on 12 of 12 seeds (8 before), the
+#   real clips' alarms unchanged. On real footage it adds 3-4 ms a frame, 1-1.5x the
+#   model's step (docs/performance.md). Runs with LGMD need
 #   --set lgmd.gaze_stabilisation=translation (one decode serves both models).
 # Expect the cross-validated figure on footage of your own, not the training one.
 alarm_rule: time-to-contact
