@@ -273,11 +273,12 @@ def test_forward_camera_config_is_quiet_on_receding_and_static(video: str) -> No
 @pytest.mark.parametrize(("video", "contact"), [("car_approach.mp4", 71),
                                               ("ground_approach.mp4", 71),
                                               ("receding.mp4", None), ("static_noise.mp4", None)])
-def test_forward_camera_at_half_the_frame_rate(video: str, contact: int | None) -> None:
+def test_forward_camera_at_half_the_frame_rate(video: str, contact: int | None,
+                                               tmp_path: Path) -> None:
     # The 25 fps samples thinned to 12.5 fps: below retina_pool_below_fps, so the shipped
     # table runs a 64 x 64 retina (16 x 16 medulla cells, 5 direction blocks).
     params = load_params(REPO / "afvnn_cli" / "configs" / "forward-camera.yaml")
-    clip = load_frames(REPO / "sample_videos" / video)
+    clip = load_frames(REPO / "sample_videos" / video, cache_dir=tmp_path)  # not the user's
     assert clip.fps is not None and clip.fps / 2 < params.retina_pool_below_fps
     df = run(clip.frames[::2], params, fps=clip.fps / 2).table
     alarms = 2 * np.flatnonzero(df["alarm"].to_numpy())  # in the original's frames
