@@ -87,8 +87,8 @@ def make_frame(index: int, time_s: float, image: np.ndarray, size: tuple[int, in
     without, nothing but the model's frame is made. Every kind of source (video,
     in-memory frames, bag, live feed) makes its frames here, so the model reads
     the same gray whether or not colour is kept. A ``stabiliser`` (one per stream)
-    warps the gray image at its own size before the resize; ``source`` stays as
-    decoded.
+    warps the gray image at its own size (a large one shrunk by a whole factor first)
+    before the resize; ``source`` stays as decoded.
     """
     image_gray = gray(image)
     if stabiliser is not None:
