@@ -17,6 +17,7 @@ leaves at their size and those it shrinks first. Prints the median milliseconds 
 from __future__ import annotations
 
 import argparse
+import itertools
 import math
 import statistics
 import time
@@ -30,7 +31,7 @@ from afvnn_cli import stabilise
 from afvnn_cli.batch import find_videos
 from afvnn_cli.models.afvnn import AFVNNModel
 from afvnn_cli.params import load_params
-from afvnn_cli.video import gray, make_frame
+from afvnn_cli.video import VideoSource, make_frame
 
 REPO = Path(__file__).resolve().parents[1]
 REAL = REPO.parent / "shared" / "data" / "real-clips"
@@ -55,15 +56,9 @@ def real_clips(folder: Path) -> list[tuple[list[np.ndarray], float]]:
     """The first REAL_FRAMES gray frames and the frame rate of each video in ``folder``."""
     clips = []
     for path in find_videos(folder):
-        capture = cv2.VideoCapture(str(path))
-        images = []
-        while len(images) < REAL_FRAMES:
-            ok, image = capture.read()
-            if not ok:
-                break
-            images.append(gray(image))
-        clips.append((images, capture.get(cv2.CAP_PROP_FPS) or 30.0))
-        capture.release()
+        with VideoSource(path) as video:
+            clips.append((list(itertools.islice(video.images(), REAL_FRAMES)),
+                          video.fps or 30.0))
     return clips
 
 
