@@ -178,6 +178,11 @@ class Params(ParamTable):
         "that brightened or darkened every region of the view (a 4x4 grid) by more than this "
         "fraction (a flicker, a light switched, an exposure step: a step, not a growth); 0 "
         "switches the gate off", lo=0, hi=1, hi_open=True)
+    ttc_onset_gate: float = _p(
+        0.0, "alarm_rule 'time-to-contact': no alarm while the growth window holds a network "
+        "step in which sum M + growth_floor grew by more than this factor (an approach's sum "
+        "grows 20x in one step only in its last frame: faster is an onset, as of an object "
+        "entering the view, not a growth); 0 switches the gate off", lo=0, hi=1e9)
     ttc_local_threshold: float = _p(
         0.0, "alarm_rule 'time-to-contact': also alarm while one direction block's own sum M "
         "gives a time to contact of at most this, seconds, and the medulla's directions "

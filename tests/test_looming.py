@@ -163,13 +163,49 @@ def test_the_flicker_gate_refuses_a_brightness_step() -> None:
     stream, _ = render("flicker", size=(128, 128), frames=40, fps=25.0, seed=0)
     flicker = list(stream)
     shipped = load_params("forward-camera")
-    ungated = AFVNNModel(replace(shipped, ttc_flicker_gate=0.0))
+    # The step makes sum M leap too, which the onset gate refuses as well: this is the
+    # flicker gate alone.
+    alone = replace(shipped, ttc_onset_gate=0.0)
+    ungated = AFVNNModel(replace(alone, ttc_flicker_gate=0.0))
     assert _run(ungated, flicker, 25.0)["alarm"].any()
+    assert not _run(AFVNNModel(alone), flicker, 25.0)["alarm"].any()
     assert not _run(AFVNNModel(shipped), flicker, 25.0)["alarm"].any()
     # An approach changes part of the view, not all of it: the same alarms, gate or not.
     loom = looming_frames(n=40, contact=36)
     with_gate = _run(AFVNNModel(shipped), loom, 25.0)["alarm"]
     assert np.array_equal(with_gate, _run(ungated, loom, 25.0)["alarm"])
+    assert np.flatnonzero(with_gate)[0] <= 36 - 3
+
+
+def test_largest_step_is_the_largest_rise_of_the_log_in_the_window() -> None:
+    g = GrowthRate(span=3, fps=30.0, floor=1e-12)
+    steps = []
+    for value in (1.0, 20.0, 10.0, 30.0, 31.0):
+        g.step(np.array([value]))
+        steps.append(float(g.largest_step()[0]))
+    # One value: no step yet. Then ln 20 while the rise 1 -> 20 is in the 3-frame window,
+    # then ln 3 (10 -> 30) once it has left.
+    assert steps[0] == 0.0
+    assert np.allclose(steps[1:], [np.log(20), np.log(20), np.log(3), np.log(3)])
+
+
+def test_the_onset_gate_refuses_an_object_entering_the_view(tmp_path: Path) -> None:
+    # A large disc sweeping into a still textured view: its sum M leaps from the codec
+    # noise to 50-100 times that in one step, and the log slope across the leap reads
+    # as a time to contact of 0.2 s (frames 13-17). No approach grows 20-fold in one step
+    # before its last frame.
+    stream, _ = render("translation-near", size=(256, 256), frames=80, fps=30.0, seed=0)
+    path = tmp_path / "entering.mp4"
+    write_video(path, stream, 30.0, (256, 256))
+    shipped = load_params("forward-camera")
+    assert shipped.ttc_onset_gate == 20.0
+    ungated = replace(shipped, ttc_onset_gate=0.0)
+    assert np.flatnonzero(detect(path, ungated)["alarm"]).tolist() == [13, 14, 15, 16, 17]
+    assert not detect(path, shipped)["alarm"].any()
+    # An approach's sum grows smoothly: the same alarms, gate or not.
+    loom = looming_frames(n=40, contact=36)
+    with_gate = _run(AFVNNModel(shipped), loom, 25.0)["alarm"]
+    assert np.array_equal(with_gate, _run(AFVNNModel(ungated), loom, 25.0)["alarm"])
     assert np.flatnonzero(with_gate)[0] <= 36 - 3
 
 
@@ -220,7 +256,8 @@ def test_new_options_change_nothing_while_off() -> None:
     # Every cue parameter moved, but alarm_rule is the paper's: same records, same columns.
     moved = Params(ttc_threshold=5.0, ttc_exponent=1.0, growth_window=1.0, growth_floor=1.0,
                    ttc_min_level=0.0, ttc_expansion_gate=-1.0, ttc_persist=0.0, ttc_border_gate=0.3,
-                   ttc_flicker_gate=0.1, ttc_expansion_window=0.5, reference_fps=60.0,
+                   ttc_flicker_gate=0.1, ttc_onset_gate=2.0, ttc_expansion_window=0.5,
+                   reference_fps=60.0,
                    network_rate="reference", ttc_local_threshold=0.5,
                    ttc_local_expansion_gate=0.0, ttc_local_radius=3.0)
     other = _run(AFVNNModel(moved), frames, 25.0)

@@ -66,6 +66,16 @@ class GrowthRate:
             return np.zeros(self._logs.shape[1])
         return self._weights @ self._logs
 
+    def largest_step(self) -> np.ndarray:
+        """The largest rise of the log from one frame to the next in the window, ``(B,)``.
+
+        0 until two frames have been seen.
+        """
+        seen = min(self._seen, len(self._logs))
+        if seen < 2:
+            return np.zeros(self._logs.shape[1])
+        return np.diff(self._logs[-seen:], axis=0).max(axis=0)
+
 
 #: The time to contact reported where the sum does not grow, seconds: "not approaching",
 #: finite so that every per-frame value stays a plottable number.

@@ -5,7 +5,7 @@
 # The alarm is the time-to-contact cue (docs/model.md): the relative growth rate g of the
 # summed medulla output gives a time to contact n / g; alarm while it is <= 0.8 s, the view
 # expands (on balance over 0.1 s), the sum is large enough and no step of the whole view's
-# brightness lies in the slope's window, for 0.1 s in a row.
+# brightness, nor a leap of the sum, lies in the slope's window, for 0.1 s in a row.
 #
 # Evidence (docs/evaluation.md, "Forward-camera configuration"; benchmarks/tune_forward_camera.sh):
 #   afvnn tune REAL-CLIPS SUITE --params forward-camera --space (the six ttc_/growth_ keys)
@@ -71,6 +71,14 @@
 #   real clips' alarms unchanged. On real footage it adds 3-4 ms a frame, 1-1.5x the
 #   model's step (docs/performance.md). Runs with LGMD need
 #   --set lgmd.gaze_stabilisation=translation (one decode serves both models).
+#   ttc_onset_gate: 20 (round 12, by reasoning): an approach's sum M grows as TTC^-3.5, so in
+#   the step before contact it grows 2^3.5 = 11-fold, and 2^4.1 = 17-fold at the steepest
+#   exponent measured. A larger rise in one step is an onset (an object sweeping into the
+#   view, something appearing), and a log slope across it is no time to contact. It changes
+#   no alarm on the 24 real clips, their perturbed versions, the sensitivity discs or the clips
+#   of benchmarks/independent_stimuli.py; it silences translation-near on suite seeds 1-4
+#   (negatives alarmed 3/27 -> 2/27) and the entering objects go 12/39 -> 4/39 alarmed. At 10
+#   it splits the squares' alarms in their last frames; at 50 the entering objects are 8/39.
 # Expect the cross-validated figure on footage of your own, not the training one.
 alarm_rule: time-to-contact
 medulla_response: rectified   # |m|: edges of either sign of Eq. (5)'s sum; grows as TTC^-3.5
@@ -86,6 +94,7 @@ ttc_min_level: 0.005      # sum M at least this: 5x the codec noise (~0.001)
 ttc_expansion_gate: 0.0   # the block directions must point outward on balance
 ttc_expansion_window: 0.1 # s: ... on balance over the last 0.1 s, not in one frame
 ttc_flicker_gate: 0.15    # no alarm across a step of every region's brightness (a flicker)
+ttc_onset_gate: 20        # no alarm across a 20-fold rise of sum M in one step (an onset)
 ttc_persist: 0.1          # s the cue must hold
 ttc_local_threshold: 0.5  # s: also alarm on one block's own time to contact ...
 ttc_local_expansion_gate: 0.65  # ... while the directions around it point outward

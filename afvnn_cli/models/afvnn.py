@@ -192,6 +192,8 @@ class AFVNNModel:
                                      out.m2.shape[-2:]) >= P.ttc_border_gate
             steady = (self._brightness_step(frames) <= P.ttc_flicker_gate
                       if P.ttc_flicker_gate > 0 else np.ones(self.batch, dtype=bool))
+            if P.ttc_onset_gate > 0:
+                steady &= self.growth.largest_step() <= np.log(P.ttc_onset_gate)
             alarm = self.persistence.step(i_t & steady)
             if self.blocks is not None:
                 block_alarm, block_ttc = self.blocks.step(
