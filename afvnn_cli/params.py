@@ -182,7 +182,8 @@ class Params(ParamTable):
         0.0, "alarm_rule 'time-to-contact': no alarm while the growth window holds a network "
         "step in which sum M + growth_floor grew by more than this factor (an approach's sum "
         "grows 20x in one step only in its last frame: faster is an onset, as of an object "
-        "entering the view, not a growth); 0 switches the gate off", lo=0, hi=1e9)
+        "entering the view, not a growth); 0 switches the gate off, else more than 1", lo=0,
+        hi=1e9)
     ttc_local_threshold: float = _p(
         0.0, "alarm_rule 'time-to-contact': also alarm while one direction block's own sum M "
         "gives a time to contact of at most this, seconds, and the medulla's directions "
@@ -255,6 +256,12 @@ class Params(ParamTable):
             )
         if abs(sum(sum(r) for r in p.w_uv)) < 1e-12:
             raise ParamError("parameter 'w_uv': the weights must not sum to zero")
+        if 0 < p.ttc_onset_gate <= 1:
+            # A rise by a factor of 1 or less is no rise: the gate would refuse every alarm.
+            raise ParamError(
+                f"parameter 'ttc_onset_gate': must be 0 (off) or more than 1, a factor, got "
+                f"{p.ttc_onset_gate:g}"
+            )
 
 
 yaml_key = key_of

@@ -316,6 +316,8 @@ def test_container_without_fps_gives_time_as_frame_index(clip: Path, tmp_path: P
          "parameter 'retina_pool_below_fps': the pooled retina must be a multiple of 32, so "
          "width and height must be multiples of 64 (got 96x128; retina_pool_below_fps: 0 "
          "keeps the full retina at every frame rate)"),
+        ("ttc_onset_gate: 0.5\n", "parameter 'ttc_onset_gate': must be 0 (off) or more than 1, "
+         "a factor, got 0.5"),
     ],
 )
 def test_bad_parameter_file(clip: Path, tmp_path: Path, text: str, message: str) -> None:
