@@ -68,6 +68,8 @@ def tables(draw: st.DrawFn, cls: type[ParamTable], size: int) -> Any:
             values["w_uv"][1][1] += 1.0
         if size % 64:  # the pooled retina must stay a multiple of 32
             values["retina_pool_below_fps"] = 0.0
+        if values["ttc_onset_gate"] <= 1:  # a factor: 0 (off) or more than 1
+            values["ttc_onset_gate"] = 0.0
     if cls is LgmdParams:
         values["n_sp"] = draw(st.integers(1, values["n_ts"]))
     return cls(**values)
