@@ -59,6 +59,10 @@ class Clip:
     def uniform(self, level: float) -> np.ndarray:
         return np.full((self.height, self.width), level, np.float32)
 
+    def pace(self, speed: float) -> float:
+        """``speed``, in pixels per frame of a 640 px view at 30 fps, in this clip's."""
+        return speed * (self.width / 640) * (30.0 / self.fps)
+
 
 def blend(background: np.ndarray, x: float, y: float, r: float, level: float,
           shape: str = "disc") -> np.ndarray:
@@ -103,7 +107,7 @@ def crossing(radius: float = 0.08, speed: float = 6.0, textured: bool = False,
     """A dark disc, ``radius`` × width, crossing at ``speed`` px/frame (640 px, 30 fps)."""
     def frames(c: Clip) -> Frames:
         base = c.texture() if textured else c.uniform(200.0)
-        step = speed * (c.width / 640) * (30.0 / c.fps)
+        step = c.pace(speed)
         r = radius * c.width
         for i in range(c.frames):
             along = -r + step * i
@@ -115,7 +119,7 @@ def crossing(radius: float = 0.08, speed: float = 6.0, textured: bool = False,
 def pan(speed: float = 3.0) -> Callable[[Clip], Frames]:
     """A still textured scene panned past at ``speed`` px/frame (640 px, 30 fps)."""
     def frames(c: Clip) -> Frames:
-        step = speed * (c.width / 640) * (30.0 / c.fps)
+        step = c.pace(speed)
         wide = Clip(c.width + int(step * c.frames) + 2, c.height, c.fps, c.frames, c.rng)
         scene = wide.texture()
         for i in range(c.frames):
@@ -138,7 +142,7 @@ def lighting(step: bool) -> Callable[[Clip], Frames]:
 def grating(speed: float = 2.0, period: float = 40.0) -> Callable[[Clip], Frames]:
     """A vertical sine grating drifting sideways at ``speed`` px/frame (640 px, 30 fps)."""
     def frames(c: Clip) -> Frames:
-        step = speed * (c.width / 640) * (30.0 / c.fps)
+        step = c.pace(speed)
         x = np.arange(c.width, dtype=np.float32)[None, :] * (640 / c.width)
         for i in range(c.frames):
             row = 128.0 + 80.0 * np.sin(2 * np.pi * (x - step * i * 640 / c.width) / period)

@@ -76,7 +76,7 @@
 #   exponent measured. A larger rise in one step is an onset (an object sweeping into the
 #   view, something appearing), and a log slope across it is no time to contact. It changes
 #   no alarm on the 24 real clips, their perturbed versions, the sensitivity discs or the clips
-#   of benchmarks/independent_stimuli.py; it silences translation-near on suite seeds 1-4
+#   of benchmarks/independent_stimuli.py; it silences translation-near on suite seeds 1-7
 #   (negatives alarmed 3/27 -> 2/27) and the entering objects go 12/39 -> 4/39 alarmed. At 10
 #   it splits the squares' alarms in their last frames; at 50 the entering objects are 8/39.
 # Expect the cross-validated figure on footage of your own, not the training one.
