@@ -7,11 +7,15 @@ primitives only (anti-aliased discs and squares, a blurred-noise texture, Gaussi
 noise) and none of ``afvnn_cli.synth``, then scores every configuration on them as
 docs/evaluation.md scores the suite (``afvnn batch --tolerance 10``).
 
-An approach is an object at constant speed on the camera's axis: its image radius is
-``k * width / tau`` for a time to contact ``tau``, with contact 1/fps after the last frame
-and the last 0.3 s labelled. The table gives the frames from the first alarm to contact
-(``-``: none from 10 frames before the label up to contact) and, for a negative, whether
-it alarmed; one cell per frame rate, the seeds in order. About 3 min here:
+An approach is an object at constant speed: its image radius is ``k * width / tau`` for a
+time to contact ``tau``, with contact 1/fps after the last frame and the last 0.3 s
+labelled; it is on the camera's axis unless the kind says where its course passes (the
+near miss is the same motion 3 radii beside the lens, a negative). Jitter and shake are
+Gaussian offsets drawn anew every frame; the jittering disc and the shaken approach each
+have a twin that stands still, a negative. The table gives the frames from the first
+alarm to contact (``-``: none from 10 frames before the label up to contact) and, for a
+negative, whether it alarmed; one cell per frame rate, the seeds in order. About 9 min
+here:
 
     python benchmarks/independent_stimuli.py [--out OUTDIR] [--size 320x240]
                                              [--fps 30 --fps 60] [--seed 1 ...]
@@ -81,13 +85,18 @@ def blend(background: np.ndarray, x: float, y: float, r: float, level: float,
 
 def approach(k: float = 0.01, level: float = 0.0, background: float | None = 200.0,
              shape: str = "disc", at: tuple[float, float] = (0.5, 0.5), noise: float = 2.0,
-             linear: bool = False, recede: bool = False) -> Callable[[Clip], Frames]:
+             linear: bool = False, recede: bool = False, drift: tuple[float, float] = (0, 0),
+             jitter: float = 0.0, shake: float = 0.0) -> Callable[[Clip], Frames]:
     """A constant-speed approach (radius k·W/τ), a receding one, or a linear expansion.
 
     ``background`` None is the blurred-noise texture. ``linear`` grows the radius by the
     same pixels every frame, from 2 px to half the diagonal: an object that slows as it
     nears, whose time to contact lengthens (labelled as a collision all the same, as a
-    first test often is).
+    first test often is). ``drift`` places the centre that many radii from ``at``: the
+    image of an object whose centre passes that many of its radii beside the lens, so
+    that centre and radius grow alike (beyond 1 radius, a near miss). ``jitter`` moves
+    the object, ``shake`` the whole frame, by a new Gaussian offset every frame of that
+    standard deviation, a fraction of the width (a bouncing object, a hand-held camera).
     """
     def frames(c: Clip) -> Frames:
         base = c.texture() if background is None else c.uniform(background)
@@ -98,7 +107,37 @@ def approach(k: float = 0.01, level: float = 0.0, background: float | None = 200
                 r = 2.0 + (cap / 2 - 2.0) * j / (c.frames - 1)
             else:
                 r = min(cap, k * c.width * c.fps / (c.frames - j))
-            yield blend(base, at[0] * c.width, at[1] * c.height, r, level, shape) + c.noise(noise)
+            x, y = at[0] * c.width + drift[0] * r, at[1] * c.height + drift[1] * r
+            if jitter:
+                dx, dy = c.rng.normal(0.0, jitter * c.width, 2)
+                x, y = x + dx, y + dy
+            image = blend(base, x, y, r, level, shape)
+            if shake:
+                image = moved(image, c.rng.normal(0.0, shake * c.width, 2))
+            yield image + c.noise(noise)
+    return frames
+
+
+def moved(image: np.ndarray, shift: np.ndarray) -> np.ndarray:
+    """``image`` shifted by ``shift`` (dx, dy) pixels, sub-pixel, its edges reflected."""
+    m = np.float32([[1, 0, shift[0]], [0, 1, shift[1]]])
+    return cv2.warpAffine(image, m, (image.shape[1], image.shape[0]), flags=cv2.INTER_LINEAR,
+                          borderMode=cv2.BORDER_REFLECT)
+
+
+def held(jitter: float = 0.0, shake: float = 0.0) -> Callable[[Clip], Frames]:
+    """What :func:`approach` jitters or shakes, standing still: a dark disc of 0.05 of the
+    width on uniform gray jittering by ``jitter``, or the texture shaken by ``shake``."""
+    def frames(c: Clip) -> Frames:
+        base = c.uniform(200.0) if jitter else c.texture()
+        for _ in range(c.frames):
+            image = base
+            if jitter:
+                dx, dy = c.rng.normal(0.0, jitter * c.width, 2)
+                image = blend(base, c.width / 2 + dx, c.height / 2 + dy, 0.05 * c.width, 0.0)
+            if shake:
+                image = moved(image, c.rng.normal(0.0, shake * c.width, 2))
+            yield image + c.noise(2.0)
     return frames
 
 
@@ -174,6 +213,18 @@ KINDS: dict[str, tuple[str, bool, Callable[[Clip], Frames], tuple[int, int] | No
     "model_size": ("drawn at 128 x 128, the model's own size", True, approach(), (128, 128)),
     "linear": ("radius growing linearly, 2 px to half the diagonal", True,
                approach(linear=True), None),
+    "ground": ("dark disc on a texture, its centre 0.8 radii below the lens (runs down)",
+               True, approach(background=None, drift=(0.0, 0.8)), None),
+    "jitter": ("the dark disc jittering by 0.005 of the width a frame", True,
+               approach(jitter=0.005), None),
+    "shaken": ("the textured approach filmed by a camera shaking 0.005 of the width", True,
+               approach(background=None, shake=0.005), None),
+    "near_miss": ("the dark disc's course 3 radii beside the lens (drifts out of view)",
+                  False, approach(drift=(3.0, 0.0)), None),
+    "jitter_held": ("a dark disc (0.05 of the width) jittering as above, not approaching",
+                    False, held(jitter=0.005), None),
+    "shaken_held": ("the texture shaken as above, nothing approaching", False,
+                    held(shake=0.005), None),
     "receding": ("the dark disc's approach played backwards", False, approach(recede=True), None),
     "crossing": ("disc (0.08 of the width) crossing at 6 px/frame", False, crossing(), None),
     "crossing_texture": ("disc crossing a texture downwards, 4 px/frame", False,
