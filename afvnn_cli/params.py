@@ -200,6 +200,10 @@ class Params(ParamTable):
     ttc_persist: float = _p(
         0.1, "alarm_rule 'time-to-contact': the cue must hold this long, seconds (at "
         "least 1 frame)", lo=0, hi=10)
+    ttc_persist_steps: int = _p(
+        0, "alarm_rule 'time-to-contact': ... and over this many network steps, at most the "
+        "frames of ttc_persist (a frame repeat_threshold skips repeats the last measurement "
+        "instead of confirming it); 0: frames alone", lo=0, hi=1000)
     windows: str = _p(
         "frames", "Units of l, S_p, N_p: 'frames' as the paper, or 'seconds': counted at "
         "reference_fps and rescaled to the video's frame rate", choices=("frames", "seconds"))

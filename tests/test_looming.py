@@ -92,6 +92,19 @@ def test_persistence_counts_consecutive_frames() -> None:
         False, False, False, False, False, True, True, False]
 
 
+def test_persistence_over_network_steps_ignores_held_frames() -> None:
+    # Three frames in a row, two of them with a step: a held frame confirms nothing.
+    p = Persistence(3, steps=2)
+    stepped = [True, False, False, False, True, True, False]
+    assert [bool(p.step(np.array([True]), s)[0]) for s in stepped] == [
+        False, False, False, False, True, True, True]
+    # A break in the condition starts both counts again.
+    assert not p.step(np.array([False]), True)[0]
+    assert not p.step(np.array([True]), True)[0]
+    # At most the frames' span: one frame at 10 fps asks for one step, not two.
+    assert Persistence(1, steps=2).step(np.array([True]), True)[0]
+
+
 @pytest.mark.parametrize(("seconds", "fps", "frames"), [(0.1, 30.0, 3), (0.1, 25.0, 3),
                                                         (0.1, 20.0, 2), (0.0, 30.0, 1)])
 def test_window_frames_cover_the_span(seconds: float, fps: float, frames: int) -> None:
@@ -257,6 +270,7 @@ def test_new_options_change_nothing_while_off() -> None:
     moved = Params(ttc_threshold=5.0, ttc_exponent=1.0, growth_window=1.0, growth_floor=1.0,
                    ttc_min_level=0.0, ttc_expansion_gate=-1.0, ttc_persist=0.0, ttc_border_gate=0.3,
                    ttc_flicker_gate=0.1, ttc_onset_gate=2.0, ttc_expansion_window=0.5,
+                   ttc_persist_steps=3,
                    reference_fps=60.0,
                    network_rate="reference", ttc_local_threshold=0.5,
                    ttc_local_expansion_gate=0.0, ttc_local_radius=3.0)
@@ -427,6 +441,50 @@ def test_reference_rate_makes_60_fps_read_as_30() -> None:
     # Every other 60 fps frame is the 30 fps frame: the network's output is the same.
     assert np.allclose(at60["medulla_sum"][::2], at30["medulla_sum"])
     assert np.array_equal(at60["medulla_sum"][1::2], at60["medulla_sum"][::2])
+
+
+def _jittering_disc(seed: int, fps: float = 60.0, w: int = 320, h: int = 240,
+                    n: int = 120) -> list[np.ndarray]:
+    """A dark disc on uniform gray, its position new every frame (std 0.005 of the width),
+    not approaching; sensor noise of std 2, which mp4v removes."""
+    rng = np.random.default_rng([seed, round(fps)])
+    frames = []
+    for _ in range(n):
+        dx, dy = rng.normal(0.0, 0.005 * w, 2)
+        mask = np.zeros((h, w), np.uint8)
+        cv2.circle(mask, (round((w / 2 + dx) * 16), round((h / 2 + dy) * 16)),
+                   round(0.05 * w * 16), 255, -1, cv2.LINE_AA, 4)
+        alpha = mask.astype(np.float32) / 255.0
+        image = 200.0 * (1.0 - alpha) + 2.0 * rng.standard_normal((h, w), dtype=np.float32)
+        frames.append(np.clip(np.rint(image), 0, 255).astype(np.uint8))
+    return frames
+
+
+def test_persist_steps_quiets_a_jittering_disc_the_clock_holds(tmp_path: Path) -> None:
+    # On clean footage repeat_threshold skips frames until the change adds up, so the
+    # time-to-contact cue held for 0.1 s of frames can rest on one measurement. Two draws
+    # where that alarms (benchmarks/independent_stimuli.py measures the rate: 3 of 10
+    # seeds at 60 fps, none with the steps asked for).
+    shipped = load_params(REPO / "afvnn_cli" / "configs" / "forward-camera.yaml")
+    assert shipped.ttc_persist_steps == 2
+    for seed in (1, 7):
+        path = tmp_path / f"jitter{seed}.mp4"
+        write_video(path, _jittering_disc(seed), 60.0, (320, 240))
+        assert detect(path, replace(shipped, ttc_persist_steps=0))["alarm"].any(), seed
+        assert not detect(path, shipped)["alarm"].any(), seed
+
+
+def test_persist_steps_change_nothing_where_every_frame_steps() -> None:
+    # Sensor noise changes every frame by more than repeat_threshold: no frame is held.
+    rng = np.random.default_rng(1)
+    frames = [np.clip(f + rng.normal(0, 3, f.shape), 0, 255).astype(np.uint8)
+              for f in looming_frames(n=60, contact=56)]
+    shipped = load_params(REPO / "afvnn_cli" / "configs" / "forward-camera.yaml")
+    on = _run(AFVNNModel(shipped), frames, 30.0)
+    off = _run(AFVNNModel(replace(shipped, ttc_persist_steps=0)), frames, 30.0)
+    assert on["alarm"].any()
+    for key in on:
+        assert np.array_equal(on[key], off[key]), key
 
 
 def test_repeated_frames_hold_the_network() -> None:

@@ -94,15 +94,29 @@ def time_to_contact(g: np.ndarray, exponent: float) -> np.ndarray:
 
 
 class Persistence:
-    """True where a condition has held for the last ``span`` frames in a row."""
+    """True where a condition has held for the last ``span`` frames in a row, and since it
+    began over at least ``steps`` network steps (at most ``span``; 0: frames alone).
 
-    def __init__(self, span: int, batch: int = 1):
-        self.span = span
+    Between its steps the network's outputs are held (:mod:`afvnn_cli.models.clock`), so
+    a frame without a step repeats the last measurement instead of confirming it.
+
+    Examples
+    --------
+    >>> p = Persistence(span=3, steps=2)
+    >>> [bool(p.step(np.array([True]), stepped)[0]) for stepped in (True, False, False, True)]
+    [False, False, False, True]
+    """
+
+    def __init__(self, span: int, batch: int = 1, steps: int = 0):
+        self.span, self.steps = span, min(steps, span)
         self._run = np.zeros(batch, dtype=np.int64)
+        self._stepped = np.zeros(batch, dtype=np.int64)
 
-    def step(self, condition: np.ndarray) -> np.ndarray:
+    def step(self, condition: np.ndarray, stepped: bool = True) -> np.ndarray:
+        """Feed one frame's condition per stream; ``stepped``: whether the network stepped."""
         self._run = np.where(condition, self._run + 1, 0)
-        return self._run >= self.span
+        self._stepped = np.where(condition, self._stepped + stepped, 0)
+        return (self._run >= self.span) & (self._stepped >= self.steps)
 
 
 class RecentValues:
@@ -150,24 +164,25 @@ class BlockLooming:
         Of each block's :class:`GrowthRate`; ``floor`` and ``level`` are for one block.
     level, threshold, exponent, gate, radius
         As above; ``exponent`` is ``n`` of :func:`time_to_contact`.
-    expansion_frames, persist_frames
-        Frames the expansion is averaged over, and frames the cue must hold.
+    expansion_frames, persist_frames, persist_steps
+        Frames the expansion is averaged over, frames the cue must hold, and network steps
+        it must hold over (:class:`Persistence`).
     batch, blocks
         Streams, and blocks per stream.
     """
 
     def __init__(self, *, span: int, fps: float, floor: float, level: float, threshold: float,
                  exponent: float, gate: float, radius: float, expansion_frames: int,
-                 persist_frames: int, batch: int, blocks: int):
+                 persist_frames: int, persist_steps: int, batch: int, blocks: int):
         self.level, self.threshold, self.exponent = level, threshold, exponent
         self.gate, self.radius = gate, radius
         self.batch, self.blocks = batch, blocks
         self.growth = GrowthRate(span, fps, floor, batch * blocks)
         self.expansion = RecentValues(expansion_frames, batch * blocks)
-        self.persistence = Persistence(persist_frames, batch)
+        self.persistence = Persistence(persist_frames, batch, persist_steps)
 
-    def step(self, M: np.ndarray, m2: np.ndarray, primed: bool,
-             allowed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def step(self, M: np.ndarray, m2: np.ndarray, primed: bool, allowed: np.ndarray,
+             stepped: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Feed one network output per stream.
 
         Parameters
@@ -179,6 +194,8 @@ class BlockLooming:
             zero by construction and are not fed to the growth slope).
         allowed
             ``(B,)``: False where another gate (a flicker) refuses the frame.
+        stepped
+            Whether the network stepped on this frame (else ``M`` and ``m2`` are held).
 
         Returns
         -------
@@ -194,4 +211,4 @@ class BlockLooming:
         ttc = np.where((sums >= self.level) & outward, time_to_contact(g, self.exponent),
                        NO_CONTACT)
         least = ttc.min(axis=1)
-        return self.persistence.step((least <= self.threshold) & allowed), least
+        return self.persistence.step((least <= self.threshold) & allowed, stepped), least

@@ -79,6 +79,13 @@
 #   of benchmarks/independent_stimuli.py; it silences translation-near on suite seeds 1-7
 #   (negatives alarmed 3/27 -> 2/27) and the entering objects go 12/39 -> 4/39 alarmed. At 10
 #   it splits the squares' alarms in their last frames; at 50 the entering objects are 8/39.
+#   ttc_persist_steps: 2 (round 13, by reasoning): the cue's 0.1 s must hold over two network
+#   steps, not over frames the clock holds (repeat_threshold skips frames of clean footage
+#   until the change adds up, and a held value confirms nothing). It silences a disc
+#   jittering in place on uniform gray (benchmarks/independent_stimuli.py, jitter_held: 3 of
+#   10 unseen seeds at 60 fps alarmed without it) and changes no alarm where every frame
+#   steps (the suites, the entering objects); on the real clips only the hawk's alarm, which
+#   starts 4 frames later and is still a hit (docs/evaluation.md).
 # Expect the cross-validated figure on footage of your own, not the training one.
 alarm_rule: time-to-contact
 medulla_response: rectified   # |m|: edges of either sign of Eq. (5)'s sum; grows as TTC^-3.5
@@ -96,6 +103,7 @@ ttc_expansion_window: 0.1 # s: ... on balance over the last 0.1 s, not in one fr
 ttc_flicker_gate: 0.15    # no alarm across a step of every region's brightness (a flicker)
 ttc_onset_gate: 20        # no alarm across a 20-fold rise of sum M in one step (an onset)
 ttc_persist: 0.1          # s the cue must hold
+ttc_persist_steps: 2      # ... over 2 network steps: a frame the clock holds repeats one
 ttc_local_threshold: 0.5  # s: also alarm on one block's own time to contact ...
 ttc_local_expansion_gate: 0.65  # ... while the directions around it point outward
 ttc_local_radius: 6       # cells either way of the block's centre of activity

@@ -124,7 +124,8 @@ class AFVNNModel:
         self.recent_expansion = RecentValues(window_frames(P.ttc_expansion_window, fps),
                                              self.batch)
         self._regions: np.ndarray | None = None
-        self.persistence = Persistence(window_frames(P.ttc_persist, fps), self.batch)
+        self.persistence = Persistence(window_frames(P.ttc_persist, fps), self.batch,
+                                       P.ttc_persist_steps)
         self.blocks = (self._block_cue(span, fps, retina) if self.rule is AlarmRule.TIME_TO_CONTACT
                        and P.ttc_local_threshold > 0 else None)
 
@@ -139,7 +140,8 @@ class AFVNNModel:
             threshold=P.ttc_local_threshold, exponent=P.ttc_exponent,
             gate=P.ttc_local_expansion_gate, radius=P.ttc_local_radius,
             expansion_frames=window_frames(P.ttc_expansion_window, fps),
-            persist_frames=window_frames(P.ttc_persist, fps), batch=self.batch,
+            persist_frames=window_frames(P.ttc_persist, fps),
+            persist_steps=P.ttc_persist_steps, batch=self.batch,
             blocks=len(block_centres(R, S)))
 
     def step(self, frames: np.ndarray) -> dict[str, np.ndarray]:
@@ -164,7 +166,8 @@ class AFVNNModel:
         self._pool_override = own  # reset() chooses anew
 
     def _step(self, frames: np.ndarray) -> dict[str, np.ndarray]:
-        if self.clock.ticks(frames) or self._out is None:
+        stepped = self.clock.ticks(frames) or self._out is None
+        if stepped:
             self._out = self.network.step(
                 frames if self.pool == 1 else pool_photoreceptors(frames, self.pool))
         out = self._out
@@ -194,11 +197,11 @@ class AFVNNModel:
                       if P.ttc_flicker_gate > 0 else np.ones(self.batch, dtype=bool))
             if P.ttc_onset_gate > 0:
                 steady &= self.growth.largest_step() <= np.log(P.ttc_onset_gate)
-            alarm = self.persistence.step(i_t & steady)
+            alarm = self.persistence.step(i_t & steady, stepped)
             if self.blocks is not None:
                 block_alarm, block_ttc = self.blocks.step(
                     out.medulla, out.m2,
-                    self.network.steps > PRIMING_STEPS, steady)
+                    self.network.steps > PRIMING_STEPS, steady, stepped)
                 alarm = alarm | block_alarm
         else:
             alarm = collision_alarm(i_d, i_p, self.rule, i_e)

@@ -46,6 +46,8 @@ RANGES: dict[str, dict[str, Any]] = {
     "lambda": {"low": 0.0, "high": 0.19},
     # Eq. (6'): the paper's l = 5; beyond 10 frames lambda*l < 1 leaves lambda little room.
     "l": {"low": 1, "high": 10},
+    # Network steps the persistence spans; the shipped 0.1 s is 3 frames at 30 fps.
+    "ttc_persist_steps": {"low": 0, "high": 3},
 }
 
 
