@@ -55,6 +55,10 @@ class Clip:
     def noise(self, std: float) -> np.ndarray:
         return std * self.rng.standard_normal((self.height, self.width), dtype=np.float32)
 
+    def offset(self, std: float) -> np.ndarray:
+        """A Gaussian ``(dx, dy)`` in pixels of ``std`` × the width: one frame's jitter."""
+        return self.rng.normal(0.0, std * self.width, 2)
+
     def texture(self, std: float = 40.0, grain: int = 8) -> np.ndarray:
         coarse = self.rng.standard_normal((self.height // grain + 2, self.width // grain + 2))
         smooth = cv2.resize(coarse, (self.width, self.height), interpolation=cv2.INTER_CUBIC)
@@ -109,17 +113,21 @@ def approach(k: float = 0.01, level: float = 0.0, background: float | None = 200
                 r = min(cap, k * c.width * c.fps / (c.frames - j))
             x, y = at[0] * c.width + drift[0] * r, at[1] * c.height + drift[1] * r
             if jitter:
-                dx, dy = c.rng.normal(0.0, jitter * c.width, 2)
+                dx, dy = c.offset(jitter)
                 x, y = x + dx, y + dy
             image = blend(base, x, y, r, level, shape)
             if shake:
-                image = moved(image, c.rng.normal(0.0, shake * c.width, 2))
+                image = moved(image, c.offset(shake))
             yield image + c.noise(noise)
     return frames
 
 
 def moved(image: np.ndarray, shift: np.ndarray) -> np.ndarray:
-    """``image`` shifted by ``shift`` (dx, dy) pixels, sub-pixel, its edges reflected."""
+    """``image`` shifted by ``shift`` (dx, dy) pixels, sub-pixel, its edges reflected.
+
+    ``afvnn_cli.stabilise.shifted`` does the same, but it also draws ``afvnn synth``'s
+    camera shake, and these clips are to owe nothing to afvnn's renderer.
+    """
     m = np.float32([[1, 0, shift[0]], [0, 1, shift[1]]])
     return cv2.warpAffine(image, m, (image.shape[1], image.shape[0]), flags=cv2.INTER_LINEAR,
                           borderMode=cv2.BORDER_REFLECT)
@@ -133,10 +141,10 @@ def held(jitter: float = 0.0, shake: float = 0.0) -> Callable[[Clip], Frames]:
         for _ in range(c.frames):
             image = base
             if jitter:
-                dx, dy = c.rng.normal(0.0, jitter * c.width, 2)
+                dx, dy = c.offset(jitter)
                 image = blend(base, c.width / 2 + dx, c.height / 2 + dy, 0.05 * c.width, 0.0)
             if shake:
-                image = moved(image, c.rng.normal(0.0, shake * c.width, 2))
+                image = moved(image, c.offset(shake))
             yield image + c.noise(2.0)
     return frames
 
