@@ -1,12 +1,13 @@
 """What `forward-camera`'s cues cost per frame, against the paper's table, side by side.
 
 The AFVNN model alone (no decoding) steps the same 300 random 128x128 frames, one stream,
-with ``table1``, with ``forward-camera`` without its block cue (``ttc_local_threshold: 0``)
-and with it, at 30 fps, and ``forward-camera`` told 15 fps (below ``retina_pool_below_fps``,
-so on a 64x64 retina). Then ``forward-camera`` on the frames each shown twice at 30 fps
-(15 fps content: pooled once its step rate is known, ``retina_pool_rate: steps``), and on
-300 frames of a still, noiseless view, where that rate never comes and the pooled twin
-runs throughout, beside ``retina_pool_rate: fps`` on the same view. All interleaved over
+with ``table1``, with ``forward-camera`` without its block cue (``ttc_local_threshold: 0``),
+without its cut gate (``ttc_cut_gate: 0``) and as shipped, at 30 fps, and ``forward-camera``
+told 15 fps (below ``retina_pool_below_fps``, so on a 64x64 retina). Then
+``forward-camera`` on the frames each shown twice at 30 fps (15 fps content: pooled once
+its step rate is known, ``retina_pool_rate: steps``), and on 300 frames of a still,
+noiseless view, where that rate never comes and the pooled twin runs throughout, beside
+``retina_pool_rate: fps`` on the same view. All interleaved over
 ``--repeats`` rounds so that the machine's load falls on all alike. Prints the median
 milliseconds per frame and the ratios to ``table1``::
 
@@ -47,6 +48,7 @@ def main() -> None:
     configs = {"table1": (load_params("table1"), 30.0, frames),
                "forward-camera, no block cue": (replace(shipped, ttc_local_threshold=0.0), 30.0,
                                                 frames),
+               "forward-camera, no cut gate": (replace(shipped, ttc_cut_gate=0.0), 30.0, frames),
                "forward-camera": (shipped, 30.0, frames),
                "forward-camera at 15 fps (64x64 retina)": (shipped, 15.0, frames),
                "forward-camera, 15 fps content in 30 fps": (shipped, 30.0, doubled),

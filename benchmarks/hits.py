@@ -6,14 +6,23 @@ counts the hits at least 3 frames before contact; a negative is alarmed when any
 fires. Prints the line, then the clips that fall short of that::
 
     python benchmarks/hits.py REPORT.json [LABEL]
+
+Also what the benchmarks over derived copies of the real clips share: their arguments and
+the batch run that scores a folder.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
+import shlex
+import subprocess
 import sys
 from pathlib import Path
 from typing import NamedTuple
+
+#: The shared real clips, beside the repository (research use only: never copied into it).
+REAL_CLIPS = Path(__file__).resolve().parent.parent.parent / "shared" / "data" / "real-clips"
 
 
 class Tally(NamedTuple):
@@ -48,6 +57,26 @@ def tally(report: Path) -> Tally:
             if metrics["alarmed"]:
                 short.append(f"{video['name']}:alarmed")
     return Tally(hits, early, positives, alarmed, negatives, sorted(short))
+
+
+def scored(folder: Path, config: str, report: Path) -> Tally:
+    """``afvnn batch --tolerance 10`` of ``folder`` (its ``labels.csv``) with the batch
+    options ``config``, its JSON written to ``report``, counted."""
+    subprocess.run([sys.executable, "-m", "afvnn_cli", "batch", str(folder), "--labels",
+                    str(folder / "labels.csv"), *shlex.split(config), "--tolerance", "10",
+                    "--quiet", "--json", str(report)], check=True, stdout=subprocess.DEVNULL)
+    return tally(report)
+
+
+def real_clip_parser(doc: str, out: Path, configs: str) -> argparse.ArgumentParser:
+    """``--real``, ``--out`` (default ``out``) and repeatable ``--config`` (``configs``: the
+    default's description), after a benchmark's docstring ``doc``."""
+    parser = argparse.ArgumentParser(description=doc.splitlines()[0])
+    parser.add_argument("--real", type=Path, default=REAL_CLIPS)
+    parser.add_argument("--out", type=Path, default=out)
+    parser.add_argument("--config", action="append",
+                        help=f"batch options of a configuration (repeatable; default: {configs})")
+    return parser
 
 
 if __name__ == "__main__":

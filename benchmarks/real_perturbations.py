@@ -21,10 +21,7 @@ many >= 3 frames before contact, and negatives alarmed. About 3 min here:
 
 from __future__ import annotations
 
-import argparse
 import csv
-import shlex
-import subprocess
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -32,9 +29,8 @@ from typing import Literal
 
 import cv2
 import numpy as np
-from hits import tally
+from hits import real_clip_parser, scored
 
-HERE = Path(__file__).resolve().parent
 Change = Callable[[np.ndarray], np.ndarray]
 #: How a lower rate is made of the source's frames: every n-th kept, the n averaged, or
 #: every n-th kept and repeated n times at the source's rate.
@@ -133,20 +129,12 @@ def render(real: Path, out: Path, change: Change, target: float | None,
 
 
 def score(folder: Path, config: str, report: Path) -> str:
-    subprocess.run([sys.executable, "-m", "afvnn_cli", "batch", str(folder), "--labels",
-                    str(folder / "labels.csv"), *shlex.split(config), "--tolerance", "10",
-                    "--quiet", "--json", str(report)], check=True, stdout=subprocess.DEVNULL)
-    return str(tally(report))
+    return str(scored(folder, config, report))
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--real", type=Path, default=HERE.parent.parent / "shared" / "data"
-                        / "real-clips")
-    parser.add_argument("--out", type=Path, default=Path("/tmp/afvnn-perturbations"))
-    parser.add_argument("--config", action="append",
-                        help="batch options of a configuration (repeatable; default: "
-                        "--params forward-camera, and --model lgmd)")
+    parser = real_clip_parser(__doc__, Path("/tmp/afvnn-perturbations"),
+                              "--params forward-camera, and --model lgmd")
     parser.add_argument("--seed", type=int, default=0, help="seed of the noise")
     parser.add_argument("--variant", action="append", metavar="NAME",
                         help="only this version (repeatable; default: all of them)")

@@ -53,7 +53,7 @@ def looming_frames(n: int = 40, size: int = 128, contact: int = 36, r0: float = 
     return frames
 
 
-def _texture(size: int, seed: int) -> np.ndarray:
+def texture(size: int, seed: int) -> np.ndarray:
     rng = np.random.default_rng(seed)
     coarse = (rng.random((size // 4, size // 4)) * 80 + 100).astype(np.uint8)
     return np.kron(coarse, np.ones((4, 4), dtype=np.uint8))
@@ -63,7 +63,7 @@ def ground_approach_frames(n: int = 60, size: int = 128, contact: int = 50,
                            seed: int = 0) -> list[np.ndarray]:
     """A dark ball rolling toward a low camera: it grows as 1/(t_c - t) and moves down."""
     rng = np.random.default_rng(seed + 1)
-    bg = _texture(size, seed).astype(np.float64)
+    bg = texture(size, seed).astype(np.float64)
     yy, xx = np.mgrid[0:size, 0:size]
     frames = []
     for t in range(n):
@@ -79,7 +79,7 @@ def bar_frames(angle_deg: float, n: int = 40, size: int = 128, speed: float = 2.
                seed: int = 0) -> list[np.ndarray]:
     """A dark bar across its motion, translating at ``angle_deg`` (0 = right, 90 = up)."""
     rng = np.random.default_rng(seed + 1)
-    bg = _texture(size, seed).astype(np.float64)
+    bg = texture(size, seed).astype(np.float64)
     a = np.deg2rad(angle_deg)
     ux, uy = np.cos(a), -np.sin(a)
     yy, xx = np.mgrid[0:size, 0:size] - size / 2

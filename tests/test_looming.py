@@ -8,7 +8,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
-from helpers import looming_frames
+from helpers import looming_frames, texture
 
 from afvnn_cli.avcdm.direction import block_centres, local_expansion
 from afvnn_cli.avcdm.looming import (
@@ -19,6 +19,7 @@ from afvnn_cli.avcdm.looming import (
     time_to_contact,
     window_frames,
 )
+from afvnn_cli.core.retina import LAYOUT_GRID, layout_change, region_means
 from afvnn_cli.frame_cache import load_frames
 from afvnn_cli.models.afvnn import AFVNNModel
 from afvnn_cli.models.clock import NetworkClock
@@ -222,6 +223,62 @@ def test_the_onset_gate_refuses_an_object_entering_the_view(tmp_path: Path) -> N
     assert np.flatnonzero(with_gate)[0] <= 36 - 3
 
 
+def _layout_change(before: np.ndarray, now: np.ndarray) -> float:
+    grid = (region_means(f[None], LAYOUT_GRID) for f in (now, before))
+    return float(layout_change(*grid)[0])
+
+
+def test_layout_change_tells_a_cut_from_motion_within_a_shot() -> None:
+    scene, other = texture(128, 1), texture(128, 2)
+    assert _layout_change(scene, other) > 0.7  # a cut to another scene
+    assert _layout_change(scene, np.roll(scene, 1, axis=1)) < 0.1  # a pan of 1 px
+    brighter = np.clip(scene.astype(np.int64) + 40, 0, 255).astype(np.uint8)
+    assert _layout_change(scene, brighter) == 0.0  # the flicker gate's, not this one's
+    # A small disc jumping 3 px over uniform gray is most of that view's layout; the
+    # contrast floor keeps it from reading as a new scene.
+    dot, moved = np.full((2, 128, 128), 200, np.uint8)
+    cv2.circle(dot, (64, 64), 4, 0, -1)
+    cv2.circle(moved, (67, 64), 4, 0, -1)
+    assert _layout_change(dot, moved) < 0.2
+
+
+def test_the_cut_gate_refuses_an_approach_begun_across_a_cut() -> None:
+    # A far object drifting across a still view, then a cut to a pan over another texture:
+    # every cell's motion jumps at once, and the log slope across the jump reads as a time
+    # to contact of about 0.2 s, 6-8 frames after the cut.
+    def shot(name: str, seed: int) -> list[np.ndarray]:
+        return list(render(name, size=(128, 128), frames=45, fps=30.0, seed=seed)[0])
+    frames = shot("translation-far", 1) + shot("pan", 2)
+    shipped = load_params("forward-camera")
+    assert shipped.ttc_cut_gate == 0.4
+    assert _layout_change(frames[44], frames[45]) > shipped.ttc_cut_gate
+    ungated = _run(AFVNNModel(replace(shipped, ttc_cut_gate=0.0)), frames, 30.0)["alarm"]
+    assert np.flatnonzero(ungated).tolist() == [51, 52, 53]
+    assert not _run(AFVNNModel(shipped), frames, 30.0)["alarm"].any()
+
+
+def test_an_approach_goes_on_across_its_own_last_frames() -> None:
+    # In its last frames an approaching disc changes the view's layout as much as a cut;
+    # the gate refuses only a cue that begins across one, so the alarm begun earlier holds.
+    loom = looming_frames(n=40, contact=36)
+    shipped = load_params("forward-camera")
+    with_gate = _run(AFVNNModel(shipped), loom, 25.0)["alarm"]
+    ungated = _run(AFVNNModel(replace(shipped, ttc_cut_gate=0.0)), loom, 25.0)["alarm"]
+    assert np.array_equal(with_gate, ungated)
+    assert with_gate[33:40].all() and _layout_change(loom[33], loom[34]) > shipped.ttc_cut_gate
+    assert np.flatnonzero(with_gate)[0] <= 36 - 3
+
+
+def test_persistence_refused_its_start_waits_for_a_frame_it_may_begin_on() -> None:
+    p = Persistence(span=2)
+    allowed = [False, False, True, False, False]
+    got = [bool(p.step(np.array([True]), start=np.array([ok]))[0]) for ok in allowed]
+    # The run begins on the third frame, the first it may begin on, and then goes on.
+    assert got == [False, False, False, True, True]
+    assert not p.step(np.array([False]), start=np.array([True]))[0]
+    assert not p.step(np.array([True]), start=np.array([False]))[0]  # lapsed: must begin anew
+
+
 def test_the_expansion_window_carries_the_gate_over_a_one_step_dip() -> None:
     # A ball rolling toward a low camera, at 60 fps: as its image crosses the direction
     # blocks' tiling, one network step's expansion index dips below 0 five frames before
@@ -269,8 +326,8 @@ def test_new_options_change_nothing_while_off() -> None:
     # Every cue parameter moved, but alarm_rule is the paper's: same records, same columns.
     moved = Params(ttc_threshold=5.0, ttc_exponent=1.0, growth_window=1.0, growth_floor=1.0,
                    ttc_min_level=0.0, ttc_expansion_gate=-1.0, ttc_persist=0.0, ttc_border_gate=0.3,
-                   ttc_flicker_gate=0.1, ttc_onset_gate=2.0, ttc_expansion_window=0.5,
-                   ttc_persist_steps=3,
+                   ttc_flicker_gate=0.1, ttc_onset_gate=2.0, ttc_cut_gate=0.05,
+                   ttc_expansion_window=0.5, ttc_persist_steps=3,
                    reference_fps=60.0,
                    network_rate="reference", ttc_local_threshold=0.5,
                    ttc_local_expansion_gate=0.0, ttc_local_radius=3.0)
@@ -563,7 +620,11 @@ def test_the_block_cue_warns_the_obstacle_ahead_of_a_moving_camera(tmp_path: Pat
         hits = np.flatnonzero(alarm[start - 10:contact + 1])
         return None if len(hits) == 0 else contact - (start - 10 + int(hits[0]))
 
-    assert warning(replace(shipped, ttc_local_threshold=0.0)) == 0
+    # Without the block cue the whole view's cue alarms only at contact, where the obstacle
+    # fills the view: a change of layout that ttc_cut_gate refuses to let a cue begin on.
+    alone = replace(shipped, ttc_local_threshold=0.0)
+    assert warning(replace(alone, ttc_cut_gate=0.0)) == 0
+    assert warning(alone) is None
     assert warning(shipped) >= 3
 
 

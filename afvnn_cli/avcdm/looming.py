@@ -100,11 +100,17 @@ class Persistence:
     Between its steps the network's outputs are held (:mod:`afvnn_cli.models.clock`), so
     a frame without a step repeats the last measurement instead of confirming it.
 
+    A run may be refused its start (``start`` False, as across a cut to another shot);
+    once begun it goes on while the condition holds.
+
     Examples
     --------
     >>> p = Persistence(span=3, steps=2)
     >>> [bool(p.step(np.array([True]), stepped)[0]) for stepped in (True, False, False, True)]
     [False, False, False, True]
+    >>> p = Persistence(span=2)
+    >>> [bool(p.step(np.array([True]), start=np.array([ok]))[0]) for ok in (False, True, False)]
+    [False, False, True]
     """
 
     def __init__(self, span: int, batch: int = 1, steps: int = 0):
@@ -112,8 +118,12 @@ class Persistence:
         self._run = np.zeros(batch, dtype=np.int64)
         self._stepped = np.zeros(batch, dtype=np.int64)
 
-    def step(self, condition: np.ndarray, stepped: bool = True) -> np.ndarray:
-        """Feed one frame's condition per stream; ``stepped``: whether the network stepped."""
+    def step(self, condition: np.ndarray, stepped: bool = True,
+             start: np.ndarray | None = None) -> np.ndarray:
+        """Feed one frame's condition per stream; ``stepped``: whether the network stepped;
+        ``start``: where a run may begin on this frame (None: everywhere)."""
+        if start is not None:
+            condition = condition & ((self._run > 0) | start)
         self._run = np.where(condition, self._run + 1, 0)
         self._stepped = np.where(condition, self._stepped + stepped, 0)
         return (self._run >= self.span) & (self._stepped >= self.steps)
@@ -182,7 +192,8 @@ class BlockLooming:
         self.persistence = Persistence(persist_frames, batch, persist_steps)
 
     def step(self, M: np.ndarray, m2: np.ndarray, primed: bool, allowed: np.ndarray,
-             stepped: bool = True) -> tuple[np.ndarray, np.ndarray]:
+             stepped: bool = True, start: np.ndarray | None = None
+             ) -> tuple[np.ndarray, np.ndarray]:
         """Feed one network output per stream.
 
         Parameters
@@ -196,6 +207,8 @@ class BlockLooming:
             ``(B,)``: False where another gate (a flicker) refuses the frame.
         stepped
             Whether the network stepped on this frame (else ``M`` and ``m2`` are held).
+        start
+            ``(B,)``: where the cue may begin to hold on this frame (:class:`Persistence`).
 
         Returns
         -------
@@ -211,4 +224,5 @@ class BlockLooming:
         ttc = np.where((sums >= self.level) & outward, time_to_contact(g, self.exponent),
                        NO_CONTACT)
         least = ttc.min(axis=1)
-        return self.persistence.step((least <= self.threshold) & allowed, stepped), least
+        alarm = self.persistence.step((least <= self.threshold) & allowed, stepped, start)
+        return alarm, least

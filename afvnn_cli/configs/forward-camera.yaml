@@ -5,7 +5,8 @@
 # The alarm is the time-to-contact cue (docs/model.md): the relative growth rate g of the
 # summed medulla output gives a time to contact n / g; alarm while it is <= 0.8 s, the view
 # expands (on balance over 0.1 s), the sum is large enough and no step of the whole view's
-# brightness, nor a leap of the sum, lies in the slope's window, for 0.1 s in a row.
+# brightness, nor a leap of the sum, lies in the slope's window, for 0.1 s in a row; the cue
+# may not begin while a cut to another shot lies there.
 #
 # Evidence (docs/evaluation.md, "Forward-camera configuration"; benchmarks/tune_forward_camera.sh):
 #   afvnn tune REAL-CLIPS SUITE --params forward-camera --space (the six ttc_/growth_ keys)
@@ -86,6 +87,18 @@
 #   10 unseen seeds at 60 fps alarmed without it) and changes no alarm where every frame
 #   steps (the suites, the entering objects); on the real clips only the hawk's alarm, which
 #   starts 4 frames later and is still a hit (docs/evaluation.md).
+#   ttc_cut_gate: 0.4 (round 14, by reasoning): a cut to another shot makes every cell's
+#   motion jump at once, and a log slope across the jump reads as an approach. The cue may
+#   not begin while the growth window holds a frame whose coarse layout (16x16 region means,
+#   less their mean) changed by more than 0.4 of the two frames' contrast (a cut: about 1;
+#   within a shot: under 0.1); a cue already holding goes on, since an approach's own last
+#   frames change the layout as much. On the real clips joined in pairs by a cut
+#   (benchmarks/cut_pairs.py) the negative pairs alarmed go 4/12 -> 0/12 and the cuts
+#   followed by an alarm 8/24 -> 1/24, every hit the same (11/12, 9 >= 3 frames early); on
+#   the 24 real clips as shared only alarms after contact change, and no alarm before
+#   contact on the suites, the independent clips or the perturbed real clips. Over the whole
+#   window, as the other gates, it would lose the hawk, whose ~7 fps content fills the view
+#   in one step 9 frames before contact.
 # Expect the cross-validated figure on footage of your own, not the training one.
 alarm_rule: time-to-contact
 medulla_response: rectified   # |m|: edges of either sign of Eq. (5)'s sum; grows as TTC^-3.5
@@ -102,6 +115,7 @@ ttc_expansion_gate: 0.0   # the block directions must point outward on balance
 ttc_expansion_window: 0.1 # s: ... on balance over the last 0.1 s, not in one frame
 ttc_flicker_gate: 0.15    # no alarm across a step of every region's brightness (a flicker)
 ttc_onset_gate: 20        # no alarm across a 20-fold rise of sum M in one step (an onset)
+ttc_cut_gate: 0.4         # no approach begins across a cut to another shot
 ttc_persist: 0.1          # s the cue must hold
 ttc_persist_steps: 2      # ... over 2 network steps: a frame the clock holds repeats one
 ttc_local_threshold: 0.5  # s: also alarm on one block's own time to contact ...

@@ -1,4 +1,4 @@
-"""Retina: the luminance scale of Eq. (1), and a change of the whole view's brightness.
+"""Retina: the luminance scale of Eq. (1), and changes of the whole view (ours).
 
 The stepper (:class:`~afvnn_cli.core.network.AFVNN`) takes Eq. (1) and (2)
 together, by linearity, in :class:`~afvnn_cli.core.lamina.CartridgeChange`; the
@@ -92,3 +92,53 @@ def shared_change(now: np.ndarray, before: np.ndarray) -> np.ndarray:
     r = (now - before) / scale
     same = np.all(r > 0, axis=-1) | np.all(r < 0, axis=-1)
     return np.where(same, np.abs(r).min(axis=-1), 0.0)
+
+
+#: :func:`layout_change` compares a ``LAYOUT_GRID x LAYOUT_GRID`` tiling of the view: coarse
+#: enough that motion within a shot moves little of it from one frame to the next, fine
+#: enough that two shots of the same kind of scene (two highways) still differ.
+LAYOUT_GRID = 16
+#: ... and needs this much contrast per region, in gray levels, before a layout counts:
+#: a small object on a uniform view is nearly all of its layout, and its own jitter would
+#: otherwise read as a new scene.
+LAYOUT_CONTRAST = 8.0
+
+
+def layout_change(now: np.ndarray, before: np.ndarray) -> np.ndarray:
+    """How far the view's coarse layout changed, ``[0, 2]`` (ours, not in the paper).
+
+    With ``a``, ``b`` the :func:`region_means` of the two frames on a
+    :data:`LAYOUT_GRID` grid, each less its own mean (so that a brightness step, which
+    the flicker gate judges, is no change here),
+    ``sum (a - b)^2 / (sum a^2 + sum b^2 + N c^2)``, ``N`` regions and ``c`` of
+    :data:`LAYOUT_CONTRAST`. Within a shot the layout moves little from one frame to the
+    next (under 0.1 on the 24 shared real clips until their last frames before contact, but
+    for a camera's fast yaw, 0.57); a cut to another scene replaces it (0.24-1.3, about
+    1 - their correlation).
+
+    Parameters
+    ----------
+    now, before
+        :func:`region_means` of two frames on the :data:`LAYOUT_GRID` grid, shape
+        ``(B, regions)``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(B,)``.
+
+    Examples
+    --------
+    >>> before = np.array([[0.0, 100.0, 0.0, 100.0]])
+    >>> layout_change(before + 30, before).tolist()  # brighter, same layout
+    [0.0]
+    >>> layout_change(before[:, ::-1], before).round(3).tolist()  # layout reversed
+    [1.975]
+    >>> dot = np.array([[100.0, 100.0, 100.0, 104.0]])  # a faint spot on a uniform view
+    >>> layout_change(dot[:, ::-1], dot).round(3).tolist()  # ... jumps across it
+    [0.114]
+    """
+    a = now - now.mean(axis=-1, keepdims=True)
+    b = before - before.mean(axis=-1, keepdims=True)
+    floor = now.shape[-1] * LAYOUT_CONTRAST ** 2
+    return ((a - b) ** 2).sum(axis=-1) / ((a * a).sum(axis=-1) + (b * b).sum(axis=-1) + floor)

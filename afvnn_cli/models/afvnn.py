@@ -24,7 +24,13 @@ from afvnn_cli.avcdm.looming import (
 )
 from afvnn_cli.avcdm.spiking import AdaptiveThreshold
 from afvnn_cli.core.network import AFVNN, PRIMING_STEPS, NetworkOutput
-from afvnn_cli.core.retina import pool_photoreceptors, region_means, shared_change
+from afvnn_cli.core.retina import (
+    LAYOUT_GRID,
+    layout_change,
+    pool_photoreceptors,
+    region_means,
+    shared_change,
+)
 from afvnn_cli.models.base import PlotStyle, check_frames
 from afvnn_cli.models.clock import NetworkClock
 from afvnn_cli.params import Params
@@ -121,9 +127,12 @@ class AFVNNModel:
         self.growth = GrowthRate(span, fps, P.growth_floor, self.batch)
         # The brightness steps of the frames the growth slope spans (ttc_flicker_gate).
         self.flicker = RecentValues(span, self.batch)
+        # ... and the changes of its coarse layout (ttc_cut_gate).
+        self.cuts = RecentValues(span, self.batch)
         self.recent_expansion = RecentValues(window_frames(P.ttc_expansion_window, fps),
                                              self.batch)
         self._regions: np.ndarray | None = None
+        self._layout: np.ndarray | None = None
         self.persistence = Persistence(window_frames(P.ttc_persist, fps), self.batch,
                                        P.ttc_persist_steps)
         self.blocks = (self._block_cue(span, fps, retina) if self.rule is AlarmRule.TIME_TO_CONTACT
@@ -197,11 +206,14 @@ class AFVNNModel:
                       if P.ttc_flicker_gate > 0 else np.ones(self.batch, dtype=bool))
             if P.ttc_onset_gate > 0:
                 steady &= self.growth.largest_step() <= np.log(P.ttc_onset_gate)
-            alarm = self.persistence.step(i_t & steady, stepped)
+            # A cut cannot begin an approach; one seen before it goes on (ttc_cut_gate).
+            unbroken = (self._layout_change(frames) <= P.ttc_cut_gate
+                        if P.ttc_cut_gate > 0 else None)
+            alarm = self.persistence.step(i_t & steady, stepped, unbroken)
             if self.blocks is not None:
                 block_alarm, block_ttc = self.blocks.step(
                     out.medulla, out.m2,
-                    self.network.steps > PRIMING_STEPS, steady, stepped)
+                    self.network.steps > PRIMING_STEPS, steady, stepped, unbroken)
                 alarm = alarm | block_alarm
         else:
             alarm = collision_alarm(i_d, i_p, self.rule, i_e)
@@ -240,6 +252,17 @@ class AFVNNModel:
         before = regions if self._regions is None else self._regions
         self._regions = regions
         return self.flicker.step(shared_change(regions, before)).max(axis=0)
+
+    def _layout_change(self, frames: np.ndarray) -> np.ndarray:
+        """The largest change of the view's coarse layout over the growth window.
+
+        A cut to another shot makes every cell's motion jump at once, and a log slope
+        across the jump reads as an approach that is not there (:func:`layout_change`).
+        """
+        layout = region_means(frames, LAYOUT_GRID)
+        before = layout if self._layout is None else self._layout
+        self._layout = layout
+        return self.cuts.step(layout_change(layout, before)).max(axis=0)
 
     def _expansion(self, expansion: np.ndarray) -> np.ndarray:
         """The expansion index the gate reads: its mean over ``ttc_expansion_window``.
