@@ -192,29 +192,7 @@ class AFVNNModel:
             expansion = expansion_index(self.direction.potentials, centres)
             i_e = expansion > P.expansion_threshold
         if self.rule is AlarmRule.TIME_TO_CONTACT:
-            # The network's priming zeros are no measurement: a log slope across them
-            # would read the stream's start as an approach.
-            g = (self.growth.step(out.medulla_sum) if self.network.steps > PRIMING_STEPS
-                 else np.zeros(self.batch))
-            ttc = time_to_contact(g, P.ttc_exponent)
-            i_t = ((ttc <= P.ttc_threshold) & (out.medulla_sum >= P.ttc_min_level)
-                   & (self._expansion(expansion) > P.ttc_expansion_gate))
-            if P.ttc_border_gate > 0:
-                i_t &= border_margin(self.direction.potentials, centres,
-                                     out.m2.shape[-2:]) >= P.ttc_border_gate
-            steady = (self._brightness_step(frames) <= P.ttc_flicker_gate
-                      if P.ttc_flicker_gate > 0 else np.ones(self.batch, dtype=bool))
-            if P.ttc_onset_gate > 0:
-                steady &= self.growth.largest_step() <= np.log(P.ttc_onset_gate)
-            # A cut cannot begin an approach; one seen before it goes on (ttc_cut_gate).
-            unbroken = (self._layout_change(frames) <= P.ttc_cut_gate
-                        if P.ttc_cut_gate > 0 else None)
-            alarm = self.persistence.step(i_t & steady, stepped, unbroken)
-            if self.blocks is not None:
-                block_alarm, block_ttc = self.blocks.step(
-                    out.medulla, out.m2,
-                    self.network.steps > PRIMING_STEPS, steady, stepped, unbroken)
-                alarm = alarm | block_alarm
+            alarm, looming = self._looming_alarm(frames, out, expansion, centres, stepped)
         else:
             alarm = collision_alarm(i_d, i_p, self.rule, i_e)
         drive = out.lobula_drive
@@ -235,12 +213,44 @@ class AFVNNModel:
             "direction_block": block.astype(np.int64),
         }
         if self.rule is AlarmRule.TIME_TO_CONTACT:
-            record.update(growth_rate=g, time_to_contact=ttc, expansion_index=expansion)
-            if self.blocks is not None:
-                record.update(block_time_to_contact=block_ttc)
+            record.update(looming)
         if P.retina_pool_below_fps > 0:
             record.update(retina_pool=np.full(self.batch, self.pool, np.int64))
         return record
+
+    def _looming_alarm(self, frames: np.ndarray, out: NetworkOutput, expansion: np.ndarray,
+                       centres: np.ndarray, stepped: bool
+                       ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """The time-to-contact cue's alarm (ours), and its per-frame records in column order.
+
+        The whole view's cue and the block cue, each through the gates that refuse a
+        brightness step, an onset and, at its beginning, a cut (docs/model.md).
+        """
+        P = self.params
+        # The network's priming zeros are no measurement: a log slope across them
+        # would read the stream's start as an approach.
+        primed = self.network.steps > PRIMING_STEPS
+        g = self.growth.step(out.medulla_sum) if primed else np.zeros(self.batch)
+        ttc = time_to_contact(g, P.ttc_exponent)
+        i_t = ((ttc <= P.ttc_threshold) & (out.medulla_sum >= P.ttc_min_level)
+               & (self._expansion(expansion) > P.ttc_expansion_gate))
+        if P.ttc_border_gate > 0:
+            i_t &= border_margin(self.direction.potentials, centres,
+                                 out.m2.shape[-2:]) >= P.ttc_border_gate
+        steady = (self._brightness_step(frames) <= P.ttc_flicker_gate
+                  if P.ttc_flicker_gate > 0 else np.ones(self.batch, dtype=bool))
+        if P.ttc_onset_gate > 0:
+            steady &= self.growth.largest_step() <= np.log(P.ttc_onset_gate)
+        # A cut cannot begin an approach; one seen before it goes on (ttc_cut_gate).
+        unbroken = (self._layout_change(frames) <= P.ttc_cut_gate
+                    if P.ttc_cut_gate > 0 else None)
+        alarm = self.persistence.step(i_t & steady, stepped, unbroken)
+        records = {"growth_rate": g, "time_to_contact": ttc, "expansion_index": expansion}
+        if self.blocks is not None:
+            block_alarm, records["block_time_to_contact"] = self.blocks.step(
+                out.medulla, out.m2, primed, steady, stepped, unbroken)
+            alarm = alarm | block_alarm
+        return alarm, records
 
     def _brightness_step(self, frames: np.ndarray) -> np.ndarray:
         """The largest change of the whole view's brightness over the growth window.
