@@ -185,10 +185,11 @@ class Params(ParamTable):
         "entering the view, not a growth); 0 switches the gate off, else more than 1", lo=0,
         hi=1e9)
     ttc_cut_gate: float = _p(
-        0.0, "alarm_rule 'time-to-contact': no alarm while the growth window holds a frame "
-        "whose coarse layout (a 16x16 grid of region means, less their mean) changed by more "
-        "than this from the last frame's, a fraction of their combined contrast (a cut to "
-        "another shot: about 1; motion within a shot: under 0.1); 0 switches the gate off",
+        0.0, "alarm_rule 'time-to-contact': the cue may not begin while the growth window "
+        "holds a frame whose coarse layout (a 16x16 grid of region means, less their mean) "
+        "changed by more than this from the last frame's, a fraction of their combined "
+        "contrast (a cut to another shot: about 1; motion within a shot: under 0.1); a cue "
+        "begun before goes on; 0 switches the gate off",
         lo=0, hi=2, hi_open=True)
     ttc_local_threshold: float = _p(
         0.0, "alarm_rule 'time-to-contact': also alarm while one direction block's own sum M "

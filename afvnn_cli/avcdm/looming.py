@@ -16,10 +16,12 @@ on the membrane potential does not.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
 from afvnn_cli.avcdm.direction import block_sums, local_expansion
+from afvnn_cli.core.retina import region_means
 
 
 def window_frames(seconds: float, fps: float, least: int = 1) -> int:
@@ -150,6 +152,30 @@ class RecentValues:
         self._next = (self._next + 1) % len(self._values)
         self._seen = min(self._seen + 1, len(self._values))
         return self._values[:self._seen]
+
+
+class ViewChange:
+    """The largest change of the whole view over the last ``span`` frames, per stream.
+
+    Each frame's :func:`~afvnn_cli.core.retina.region_means` on a ``grid x grid`` tiling
+    is compared with the last frame's by ``measure(now, before)``, ``(B,)``: a step of
+    every region's brightness (``shared_change``, the flicker gate) or a new layout
+    (``layout_change``, a cut). Across either, sum M jumps, and a log slope across the
+    jump reads as an approach that is not there.
+    """
+
+    def __init__(self, measure: Callable[[np.ndarray, np.ndarray], np.ndarray], grid: int,
+                 span: int, batch: int = 1):
+        self.measure, self.grid = measure, grid
+        self._recent = RecentValues(span, batch)
+        self._last: np.ndarray | None = None
+
+    def step(self, frames: np.ndarray) -> np.ndarray:
+        """Feed one frame per stream, ``(B, H, W)``; the window's largest change, ``(B,)``."""
+        regions = region_means(frames, self.grid)
+        before = regions if self._last is None else self._last
+        self._last = regions
+        return self._recent.step(self.measure(regions, before)).max(axis=0)
 
 
 class BlockLooming:

@@ -18,6 +18,7 @@ from afvnn_cli.avcdm.looming import (
     GrowthRate,
     Persistence,
     RecentValues,
+    ViewChange,
     slope_span,
     time_to_contact,
     window_frames,
@@ -28,7 +29,6 @@ from afvnn_cli.core.retina import (
     LAYOUT_GRID,
     layout_change,
     pool_photoreceptors,
-    region_means,
     shared_change,
 )
 from afvnn_cli.models.base import PlotStyle, check_frames
@@ -125,14 +125,12 @@ class AFVNNModel:
         self.window = SpikeWindow(S_p, N_p, self.batch)
         span = slope_span(P.growth_window, fps)
         self.growth = GrowthRate(span, fps, P.growth_floor, self.batch)
-        # The brightness steps of the frames the growth slope spans (ttc_flicker_gate).
-        self.flicker = RecentValues(span, self.batch)
-        # ... and the changes of its coarse layout (ttc_cut_gate).
-        self.cuts = RecentValues(span, self.batch)
+        # The brightness steps of the frames the growth slope spans (ttc_flicker_gate), and
+        # the changes of their coarse layout (ttc_cut_gate).
+        self.flicker = ViewChange(shared_change, 4, span, self.batch)
+        self.cuts = ViewChange(layout_change, LAYOUT_GRID, span, self.batch)
         self.recent_expansion = RecentValues(window_frames(P.ttc_expansion_window, fps),
                                              self.batch)
-        self._regions: np.ndarray | None = None
-        self._layout: np.ndarray | None = None
         self.persistence = Persistence(window_frames(P.ttc_persist, fps), self.batch,
                                        P.ttc_persist_steps)
         self.blocks = (self._block_cue(span, fps, retina) if self.rule is AlarmRule.TIME_TO_CONTACT
@@ -237,12 +235,12 @@ class AFVNNModel:
         if P.ttc_border_gate > 0:
             i_t &= border_margin(self.direction.potentials, centres,
                                  out.m2.shape[-2:]) >= P.ttc_border_gate
-        steady = (self._brightness_step(frames) <= P.ttc_flicker_gate
+        steady = (self.flicker.step(frames) <= P.ttc_flicker_gate
                   if P.ttc_flicker_gate > 0 else np.ones(self.batch, dtype=bool))
         if P.ttc_onset_gate > 0:
             steady &= self.growth.largest_step() <= np.log(P.ttc_onset_gate)
         # A cut cannot begin an approach; one seen before it goes on (ttc_cut_gate).
-        unbroken = (self._layout_change(frames) <= P.ttc_cut_gate
+        unbroken = (self.cuts.step(frames) <= P.ttc_cut_gate
                     if P.ttc_cut_gate > 0 else None)
         alarm = self.persistence.step(i_t & steady, stepped, unbroken)
         records = {"growth_rate": g, "time_to_contact": ttc, "expansion_index": expansion}
@@ -251,28 +249,6 @@ class AFVNNModel:
                 out.medulla, out.m2, primed, steady, stepped, unbroken)
             alarm = alarm | block_alarm
         return alarm, records
-
-    def _brightness_step(self, frames: np.ndarray) -> np.ndarray:
-        """The largest change of the whole view's brightness over the growth window.
-
-        A step of every region's brightness (:func:`shared_change`) makes sum M jump,
-        and a log slope across the jump reads as an approach that is not there.
-        """
-        regions = region_means(frames)
-        before = regions if self._regions is None else self._regions
-        self._regions = regions
-        return self.flicker.step(shared_change(regions, before)).max(axis=0)
-
-    def _layout_change(self, frames: np.ndarray) -> np.ndarray:
-        """The largest change of the view's coarse layout over the growth window.
-
-        A cut to another shot makes every cell's motion jump at once, and a log slope
-        across the jump reads as an approach that is not there (:func:`layout_change`).
-        """
-        layout = region_means(frames, LAYOUT_GRID)
-        before = layout if self._layout is None else self._layout
-        self._layout = layout
-        return self.cuts.step(layout_change(layout, before)).max(axis=0)
 
     def _expansion(self, expansion: np.ndarray) -> np.ndarray:
         """The expansion index the gate reads: its mean over ``ttc_expansion_window``.
