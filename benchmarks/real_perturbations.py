@@ -2,7 +2,8 @@
 
 Each of the 24 real clips (``../shared/data/real-clips``, research use only: the copies
 go to OUTDIR, never into the repository) is re-encoded as mp4v, then changed one way at
-a time: half the resolution, contrast x 0.6, Gaussian noise of std 4 gray levels, and a
+a time: half the resolution, contrast x 0.6, Gaussian noise of std 4 gray levels, black
+bars at the sides or above and below (an eighth of the new side each), and a
 lower frame rate (every n-th frame kept, n = round(fps / 15) or round(fps / 10): 30 fps
 becomes 15 or 10, 25 becomes 12.5, 20 becomes 20 or 10), either as it is or averaged over
 the n frames it stands for, as a slower camera whose shutter stays open for the whole
@@ -12,7 +13,7 @@ for the web leaves it; re-encoded, so the repeats differ by the codec's noise). 
 follow the frames. Each version is
 scored by ``afvnn batch --tolerance 10`` as docs/evaluation.md scores the originals:
 collisions hit (an alarm from 10 frames before the labelled region up to contact), how
-many >= 3 frames before contact, and negatives alarmed. About 3 min here:
+many >= 3 frames before contact, and negatives alarmed. About a minute a version here:
 
     python benchmarks/real_perturbations.py [--real DIR] [--out OUTDIR]
                                             [--config "--params forward-camera" ...]
@@ -57,6 +58,18 @@ def _noise(rng: np.random.Generator) -> Change:
     return change
 
 
+def _boxed(axis: int) -> Change:
+    """The frame inside black bars an eighth of the new side each, as web footage is
+    framed: 4:3 shown in a 16:9 file (``axis`` 1, bars at the sides) or a wide film in a
+    16:9 one (``axis`` 0, bars above and below)."""
+    def change(frame: np.ndarray) -> np.ndarray:
+        bar = frame.shape[axis] // 6  # 1/8 of the new side: n / 6 of n * 4 / 3
+        pad = [(0, 0)] * frame.ndim
+        pad[axis] = (bar, bar)
+        return np.pad(frame, pad)
+    return change
+
+
 def _every(fps: float, target: float) -> int:
     """Keep every n-th frame to come down to about ``target`` fps (at least every one)."""
     return max(1, round(fps / target))
@@ -67,6 +80,7 @@ def variants(seed: int) -> dict[str, tuple[Change, float | None, Thinning]]:
     return {"re-encoded": (_keep, None, "drop"), "half resolution": (_half, None, "drop"),
             "contrast x 0.6": (_contrast, None, "drop"),
             "noise std 4": (_noise(np.random.default_rng(seed)), None, "drop"),
+            "pillarboxed": (_boxed(1), None, "drop"), "letterboxed": (_boxed(0), None, "drop"),
             "~15 fps": (_keep, 15.0, "drop"), "~10 fps": (_keep, 10.0, "drop"),
             "~15 fps, exposure": (_keep, 15.0, "average"),
             "~10 fps, exposure": (_keep, 10.0, "average"),
