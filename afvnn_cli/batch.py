@@ -29,8 +29,9 @@ from afvnn_cli.frame_cache import ClipFrames, load_frames
 from afvnn_cli.labels import Labels
 from afvnn_cli.models import PRIMARY, build_models
 from afvnn_cli.outputs import Outputs
-from afvnn_cli.pipeline import frame_size, run_clip, run_models, stabilised
+from afvnn_cli.pipeline import frame_size, run_clip, run_models, view_of
 from afvnn_cli.rosbag import holds_images, is_bag
+from afvnn_cli.video import View
 
 VIDEO_EXTENSIONS = frozenset(
     (".mp4", ".avi", ".mov", ".mkv", ".m4v", ".mpg", ".mpeg", ".wmv", ".webm")
@@ -199,7 +200,7 @@ def evaluate_video(task: VideoTask, progress: Progress | None = None,
         models = build_models(task.models, task.tables)
         if task.out_stem is not None:
             Path(task.out_stem).parent.mkdir(parents=True, exist_ok=True)
-        clip = _cached(task, frame_size(models), stabilised(models))
+        clip = _cached(task, frame_size(models), view_of(models))
         if clip is not None:
             runs = run_clip(clip, models, plan.sinks(), tick)
         else:
@@ -229,7 +230,7 @@ def evaluate_video(task: VideoTask, progress: Progress | None = None,
     return results
 
 
-def _cached(task: VideoTask, size: tuple[int, int], stabilise: bool) -> ClipFrames | None:
+def _cached(task: VideoTask, size: tuple[int, int], view: View) -> ClipFrames | None:
     """The task's frames from its cache, or None: no cache, or a video decoding fails on.
 
     A video that cannot be decoded whole is never cached; it runs the uncached way,
@@ -242,7 +243,7 @@ def _cached(task: VideoTask, size: tuple[int, int], stabilise: bool) -> ClipFram
         return None
     try:
         return load_frames(task.path, size=size, cache_dir=task.cache, decode_threads=1,
-                           stabilise=stabilise)
+                           view=view)
     except (VideoError, VideoTruncatedError):
         return None
 

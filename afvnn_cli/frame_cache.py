@@ -7,7 +7,7 @@ then INTER_AREA to the retina size: :class:`~afvnn_cli.video.VideoSource`) and k
 them in a cache folder, one uncompressed ``.npz`` per clip and retina size.
 
 An entry is named after the clip's path and keyed by its size, modification time,
-the retina size and whether the frames are stabilised (``gaze_stabilisation``), so
+the retina size and how the frames were made (``gaze_stabilisation``, ``black_bars``), so
 an edited or replaced video is decoded again. It is
 written under a temporary name and renamed when complete; one that cannot be
 read back whole (truncated, its zip CRC wrong, another key) is decoded again and
@@ -33,10 +33,10 @@ import numpy as np
 
 from afvnn_cli.atomic import AtomicFile
 from afvnn_cli.errors import OutputError
-from afvnn_cli.video import VideoSource, describe_source, frame_time
+from afvnn_cli.video import AS_DECODED, VideoSource, View, describe_source, frame_time
 
 #: Bumped when an entry's layout or the decoding changes; older entries are then ignored.
-FORMAT = 2
+FORMAT = 3
 
 
 @dataclass(frozen=True)
@@ -55,8 +55,8 @@ class ClipFrames:
         The video's own frame size.
     frame_count
         The frame count the container states (None when it states none).
-    stabilised
-        Whether the camera's shake was undone before the resize (:mod:`afvnn_cli.stabilise`).
+    view
+        How each frame was made before the resize (:class:`~afvnn_cli.video.View`).
     """
 
     frames: np.ndarray
@@ -65,7 +65,7 @@ class ClipFrames:
     input_width: int
     input_height: int
     frame_count: int | None
-    stabilised: bool = False
+    view: View = AS_DECODED
 
     def time_of(self, index: int) -> float:
         """Seconds of frame ``index`` (the index itself when the clip has no fps)."""
@@ -78,16 +78,18 @@ def default_cache_dir() -> Path:
     return Path(base) / "afvnn" / "frames"
 
 
-def _key(st: os.stat_result, size: tuple[int, int], stabilise: bool) -> np.ndarray:
-    return np.array([FORMAT, st.st_size, st.st_mtime_ns, *size, stabilise], dtype=np.int64)
+def _key(st: os.stat_result, size: tuple[int, int], view: View) -> np.ndarray:
+    return np.array([FORMAT, st.st_size, st.st_mtime_ns, *size, view.stabilise, view.crop_bars],
+                    dtype=np.int64)
 
 
 def entry_path(path: str | os.PathLike[str], size: tuple[int, int] = (128, 128),
                cache_dir: str | os.PathLike[str] | None = None,
-               stabilise: bool = False) -> Path:
+               view: View = AS_DECODED) -> Path:
     """Where the cache entry of ``path`` at ``size`` = (width, height) lives."""
     real = os.path.realpath(path)
-    shape = f"{size[0]}x{size[1]}" + ("-stabilised" if stabilise else "")
+    shape = (f"{size[0]}x{size[1]}" + ("-stabilised" if view.stabilise else "")
+             + ("-cropped" if view.crop_bars else ""))
     digest = hashlib.sha256(f"{real}\0{shape}".encode()).hexdigest()[:16]
     folder = Path(cache_dir) if cache_dir is not None else default_cache_dir()
     return folder / f"{Path(real).stem}-{shape}-{digest}.npz"
@@ -95,7 +97,7 @@ def entry_path(path: str | os.PathLike[str], size: tuple[int, int] = (128, 128),
 
 def load_frames(path: str | os.PathLike[str], *, size: tuple[int, int] = (128, 128),
                 cache_dir: str | os.PathLike[str] | None = None,
-                decode_threads: int | None = None, stabilise: bool = False) -> ClipFrames:
+                decode_threads: int | None = None, view: View = AS_DECODED) -> ClipFrames:
     """The frames of the video at ``path`` at retina ``size``, from the cache when valid.
 
     Parameters
@@ -109,9 +111,9 @@ def load_frames(path: str | os.PathLike[str], *, size: tuple[int, int] = (128, 1
         The cache folder, created if missing (default :func:`default_cache_dir`).
     decode_threads
         Caps FFmpeg's decoder threads on a miss (a batch worker asks for one).
-    stabilise
-        Undo the camera's shake before the resize, as the models' ``gaze_stabilisation``
-        asks (:mod:`afvnn_cli.stabilise`).
+    view
+        How each frame is made before the resize, as the models' tables ask
+        (:class:`~afvnn_cli.video.View`, :func:`afvnn_cli.pipeline.view_of`).
 
     Raises
     ------
@@ -121,28 +123,28 @@ def load_frames(path: str | os.PathLike[str], *, size: tuple[int, int] = (128, 1
         The cache folder cannot be created or written.
     """
     try:
-        key = _key(os.stat(path), size, stabilise)
+        key = _key(os.stat(path), size, view)
     except OSError:
         key = None  # missing (VideoSource names it) or a sequence pattern
-    entry = entry_path(path, size, cache_dir, stabilise) if key is not None else None
+    entry = entry_path(path, size, cache_dir, view) if key is not None else None
     if entry is not None and key is not None:
         cached = _read(entry, key, describe_source(path))
         if cached is not None:
             return cached
-    clip = _decode(path, size, decode_threads, stabilise)
+    clip = _decode(path, size, decode_threads, view)
     if entry is not None and key is not None:
         _write(entry, clip, key)
     return clip
 
 
 def _decode(path: str | os.PathLike[str], size: tuple[int, int],
-            decode_threads: int | None, stabilise: bool) -> ClipFrames:
-    with VideoSource(path, size, decode_threads, stabilise=stabilise) as video:
+            decode_threads: int | None, view: View) -> ClipFrames:
+    with VideoSource(path, size, decode_threads, view=view) as video:
         stack = [frame.gray for frame in video]
     frames = np.stack(stack)  # VideoSource raises on a video without frames
     frames.flags.writeable = False
     return ClipFrames(frames, video.fps, video.name, video.input_width, video.input_height,
-                      video.frame_count, stabilise)
+                      video.frame_count, view)
 
 
 def _read(entry: Path, key: np.ndarray, name: str) -> ClipFrames | None:
@@ -161,7 +163,8 @@ def _read(entry: Path, key: np.ndarray, name: str) -> ClipFrames | None:
     fps, width, height, count = (float(v) for v in meta)
     frames.flags.writeable = False
     return ClipFrames(frames, fps if fps > 0 else None, name, int(width), int(height),
-                      int(count) if count > 0 else None, bool(key[5]))
+                      int(count) if count > 0 else None,
+                      View(stabilise=bool(key[5]), crop_bars=bool(key[6])))
 
 
 def _write(entry: Path, clip: ClipFrames, key: np.ndarray) -> None:

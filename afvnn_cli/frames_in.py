@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from afvnn_cli.video import Frame, frame_time, make_frame, stabiliser_for
+from afvnn_cli.video import AS_DECODED, Frame, View, frame_time, make_frame
 
 #: The name runs from in-memory frames carry (RunInfo.source, plot titles).
 ARRAY_SOURCE = "frames"
@@ -62,22 +62,22 @@ def first_image(images: Iterator[Any]) -> np.ndarray:
 
 
 def frames(first: np.ndarray, rest: Iterator[Any], size: tuple[int, int],
-           fps: float | None, colour: bool = False, stabilise: bool = False
+           fps: float | None, colour: bool = False, view: View = AS_DECODED
            ) -> Iterator[Frame]:
     """Number, time and convert ``first`` then ``rest`` as the video reader does its images.
 
     Every image must have the first one's size, as a video's frames do. With
-    ``colour`` each frame keeps its image as BGR (a gray one as gray BGR); with
-    ``stabilise`` the camera's shake is undone (:mod:`afvnn_cli.stabilise`).
+    ``colour`` each frame keeps its image as BGR (a gray one as gray BGR); ``view`` says
+    how each is prepared before the resize (:class:`~afvnn_cli.video.View`).
     """
     shape = first.shape[:2]
-    stabiliser = stabiliser_for(stabilise, size, fps)
+    prepare = view.preparer(size, fps)
     for index, image in enumerate(_chain(first, rest)):
         image = _check_image(image, index)
         if image.shape[:2] != shape:
             raise ValueError(f"frame {index}: {image.shape[1]}x{image.shape[0]}, but the first "
                              f"frame is {shape[1]}x{shape[0]}")
-        yield make_frame(index, frame_time(index, fps), image, size, colour, stabiliser)
+        yield make_frame(index, frame_time(index, fps), image, size, colour, prepare)
 
 
 def _chain(first: np.ndarray, rest: Iterator[Any]) -> Iterator[Any]:

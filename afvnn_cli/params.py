@@ -42,6 +42,14 @@ STABILISATION_HELP = (
     "reads frames as decoded (docs/model.md, Gaze stabilisation). Applied where frames are "
     "made (detect, batch, tune, pipeline.run), not by a model stepped by hand; every model "
     "of a run must agree")
+#: ``black_bars`` of every model's table, made where the frames are, as above.
+BARS_CHOICES = ("keep", "crop")
+BARS_HELP = (
+    "Before the resize (and the stabilisation), 'crop' removes black bars around the "
+    "picture, as 4:3 footage in a 16:9 file has: pairs of wholly dark rows or columns at "
+    "opposite edges, found on the stream's first lit frame and kept; 'keep' reads the "
+    "frame whole (docs/model.md, Black bars). Applied where frames are made, as "
+    "gaze_stabilisation; every model of a run must agree")
 
 #: Most bytes read from a parameter file: a table is a few hundred bytes, and a
 #: device or a runaway file (``/dev/zero``) must not fill the memory.
@@ -244,6 +252,7 @@ class Params(ParamTable):
     width: int = _p(128, "Retina width M in pixels (multiple of 32)", lo=32, hi=4096)
     height: int = _p(128, "Retina height N in pixels (multiple of 32)", lo=32, hi=4096)
     gaze_stabilisation: str = _p("none", STABILISATION_HELP, choices=STABILISATION_CHOICES)
+    black_bars: str = _p("keep", BARS_HELP, choices=BARS_CHOICES)
 
     def check(self) -> None:
         """Cross-field rules of Eq. (6'), (16), the retina size and Eq. (2)."""

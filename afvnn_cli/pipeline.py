@@ -33,11 +33,11 @@ from afvnn_cli.video import (
     Frame,
     LiveFeed,
     VideoSource,
+    View,
     frame_time,
     gray,
     make_frame,
     prefetch,
-    stabiliser_for,
 )
 from afvnn_cli.writers.base import RunInfo, Sink
 
@@ -371,7 +371,7 @@ def run_bag(path: str | os.PathLike[str], models: Sequence[Model],
         Not a bag, no such image topic, no images, an unreadable image.
     """
     bag = BagSource(path, topic, frame_size(models), wants_source(sinks_per_model),
-                    stabilised(models))
+                    view_of(models))
     infos = _infos(bag.name, bag.fps, bag.input_width, bag.input_height, None, models)
     return run_frames_multi(iter(bag), infos, models, sinks_per_model, progress)
 
@@ -398,7 +398,7 @@ def run_in_memory(
     infos = _infos(ARRAY_SOURCE, fps, first.shape[1], first.shape[0], count, models)
     sinks_per_model = _sinks(models, sinks_per_model)
     frames = in_memory_frames(first, images, size, fps, wants_source(sinks_per_model),
-                              stabilised(models))
+                              view_of(models))
     return run_frames_multi(frames, infos, models, sinks_per_model, progress)
 
 
@@ -444,8 +444,8 @@ def run_models(
     if is_bag(source):
         return run_bag(source, models, sinks_per_model, progress, topic)
     colour = wants_source(sinks_per_model)
-    size, stabilise = frame_size(models), stabilised(models)
-    video = VideoSource(source, size, decode_threads, colour, stabilise)
+    size, view = frame_size(models), view_of(models)
+    video = VideoSource(source, size, decode_threads, colour, view)
     small = (decode_ahead and not video.is_live and video.input_width * video.input_height
              <= _DECODE_INLINE_AREA * size[0] * size[1])
     # The other models in a forked child that decodes too: one process a core
@@ -463,7 +463,7 @@ def run_models(
         if decode_threads is None:
             # FFmpeg's threads are fixed when it opens the file: open it again (~1 ms).
             video.close()
-            video = VideoSource(source, size, 1, colour, stabilise)
+            video = VideoSource(source, size, 1, colour, view)
     if video.is_live:
         return run_live(video.images(), models, sinks_per_model, progress, fps=video.fps,
                         name=video.name)
@@ -476,13 +476,13 @@ def run_models(
         outputs = [(*info.columns, *info.debug_columns)[2:] for info in infos[1:]]
         with contextlib.suppress(OSError):  # no process to be had: all steps here
             lane_child = lane_process.LaneChild(
-                lambda: VideoSource(source, size, threads, stabilise=stabilise),
+                lambda: VideoSource(source, size, threads, view=view),
                 models[1:], outputs, CHUNK_FRAMES)
     if lane_child is not None:
         it = lane_child.frames(video)
     elif in_child:
         it = decoder_process.relay(
-            video, lambda: VideoSource(source, size, threads, stabilise=stabilise))
+            video, lambda: VideoSource(source, size, threads, view=view))
     else:
         # Decode on a reader thread, overlapping the models; closing joins it. The reader
         # decodes and converts to gray, the resize runs here (the split measured fastest,
@@ -543,8 +543,8 @@ def run_live(
             raise VideoError(f"no frames could be read from {name}")
         height, width = first[1].shape[:2]
         infos = _infos(name, fps, width, height, None, models)
-        stabiliser = stabiliser_for(stabilised(models), size, fps)
-        frames = (make_frame(index, frame_time(index, fps), image, size, colour, stabiliser)
+        prepare = view_of(models).preparer(size, fps)
+        frames = (make_frame(index, frame_time(index, fps), image, size, colour, prepare)
                   for index, image in _chain(first, stream))
         return run_frames_multi(frames, infos, models, sinks_per_model, progress, feed)
     finally:
@@ -571,10 +571,15 @@ def run_clip(
     if size != got:
         raise ParamError(f"the clip's frames are {got[0]}x{got[1]}, the models read "
                          f"{size[0]}x{size[1]}")
-    if clip.stabilised != stabilised(models):
-        state = "stabilised" if clip.stabilised else "not stabilised"
+    view = view_of(models)
+    if clip.view.stabilise != view.stabilise:
+        state = "stabilised" if clip.view.stabilise else "not stabilised"
         raise ParamError(f"the clip's frames are {state}; the models' gaze_stabilisation "
                          "asks otherwise")
+    if clip.view.crop_bars != view.crop_bars:
+        state = "cropped of black bars" if clip.view.crop_bars else "whole"
+        raise ParamError(f"the clip's frames are {state}; the models' black_bars asks "
+                         "otherwise")
     infos = _infos(clip.name, clip.fps, clip.input_width, clip.input_height,
                    clip.frame_count, models)
     frames = (Frame(i, frame_time(i, clip.fps), image) for i, image in enumerate(clip.frames))
@@ -598,25 +603,43 @@ def frame_size(models: Sequence[Model]) -> tuple[int, int]:
     return next(iter(sizes.values()))
 
 
-def stabilised(models: Sequence[Model]) -> bool:
-    """Whether the frames the models read undo the camera's shake (``gaze_stabilisation``).
+#: The keys of a model's table that say how its frames are made, with their defaults.
+VIEW_KEYS = {"gaze_stabilisation": "none", "black_bars": "keep"}
+
+
+def view_of(models: Sequence[Model]) -> View:
+    """How the frames the models read are made before the resize: their tables'
+    ``gaze_stabilisation`` and ``black_bars`` (:class:`~afvnn_cli.video.View`).
 
     A model whose table has no such field reads frames as decoded.
 
     Raises
     ------
     ParamError
-        The models ask for different stabilisation: they read the video once.
+        The models ask for different views: they read the video once. The message
+        gives the ``--set`` that makes the others follow the first model.
     """
-    wanted = {m.name: getattr(m.params, "gaze_stabilisation", "none") for m in models}
-    if len(set(wanted.values())) > 1:
-        got = ", ".join(f"{name} {value}" for name, value in wanted.items())
-        first, value = next(iter(wanted.items()))
-        other = next(name for name, v in wanted.items() if v != value)
-        raise ParamError("models read the video once and must share gaze_stabilisation; "
-                         f"got {got} (give {other} {first}'s: --set "
-                         f"{other}.gaze_stabilisation={value})")
-    return next(iter(wanted.values()), "none") != "none"
+    first = models[0].name if models else ""
+    chosen: dict[str, str] = {}
+    clashes: list[tuple[str, str]] = []
+    fixes: list[str] = []
+    others: list[str] = []
+    for key, default in VIEW_KEYS.items():
+        wanted = {m.name: getattr(m.params, key, default) for m in models}
+        value = chosen[key] = wanted.get(first, default)
+        differ = [name for name, v in wanted.items() if v != value]
+        if differ:
+            clashes.append((key, ", ".join(f"{name} {v}" for name, v in wanted.items())))
+            fixes += [f"--set {name}.{key}={value}" for name in differ]
+            others += [name for name in differ if name not in others]
+    if clashes:
+        keys = " and ".join(key for key, _ in clashes)
+        got = (clashes[0][1] if len(clashes) == 1
+               else "; ".join(f"{key} {values}" for key, values in clashes))
+        raise ParamError(f"models read the video once and must share {keys}; "
+                         f"got {got} (give {', '.join(others)} {first}'s: {' '.join(fixes)})")
+    return View(stabilise=chosen["gaze_stabilisation"] != "none",
+                crop_bars=chosen["black_bars"] == "crop")
 
 
 def reads_model(sinks_per_model: Sequence[Sequence[Sink]]) -> bool:

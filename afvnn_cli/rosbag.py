@@ -25,7 +25,7 @@ import cv2
 import numpy as np
 
 from afvnn_cli.errors import VideoError
-from afvnn_cli.video import Frame, describe_source, gray, make_frame, stabiliser_for
+from afvnn_cli.video import AS_DECODED, Frame, View, describe_source, gray, make_frame
 
 IMAGE = "sensor_msgs/msg/Image"
 #: Messages whose header stamps estimate a bag's frame rate (:func:`bag_fps`).
@@ -179,8 +179,8 @@ class BagSource:
         Output (width, height) of every frame.
     colour
         Keep each frame as decoded (BGR, own size) in ``Frame.source``.
-    stabilise
-        Undo the camera's shake before the resize (:mod:`afvnn_cli.stabilise`).
+    view
+        How each image is prepared before the resize (:class:`~afvnn_cli.video.View`).
 
     Raises
     ------
@@ -192,10 +192,10 @@ class BagSource:
 
     def __init__(self, path: str | os.PathLike[str], topic: str | None = None,
                  size: tuple[int, int] = (128, 128), colour: bool = False,
-                 stabilise: bool = False):
+                 view: View = AS_DECODED):
         self.name = describe_source(path)
         self.topic = choose_topic(path, topic)
-        self.size, self.colour, self.stabilise = size, colour, stabilise
+        self.size, self.colour, self.view = size, colour, view
         self._stream = bag_images(path, self.topic, colour)
         self._head = list(itertools.islice(self._stream, FPS_SAMPLE))
         if not self._head:
@@ -205,9 +205,9 @@ class BagSource:
 
     def __iter__(self) -> Iterator[Frame]:
         images = itertools.chain(self._head, self._stream)
-        stabiliser = stabiliser_for(self.stabilise, self.size, self.fps)
+        prepare = self.view.preparer(self.size, self.fps)
         for index, (t, image) in enumerate(images):
-            yield make_frame(index, t, image, self.size, self.colour, stabiliser)
+            yield make_frame(index, t, image, self.size, self.colour, prepare)
 
 
 def bag_fps(times: list[float]) -> float | None:

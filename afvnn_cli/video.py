@@ -17,11 +17,12 @@ import threading
 from collections.abc import Generator, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TypeVar
+from typing import Protocol, TypeVar
 
 import cv2
 import numpy as np
 
+from afvnn_cli.bars import BarCrop
 from afvnn_cli.errors import VideoError, VideoTruncatedError
 from afvnn_cli.stabilise import GazeStabiliser
 from afvnn_cli.video_files import check_video_file, is_sequence_pattern
@@ -79,27 +80,66 @@ def bgr(image: np.ndarray) -> np.ndarray:
     return image
 
 
+class Preparer(Protocol):
+    """A stream's preparation of each gray image at its own size, before the resize."""
+
+    def step(self, image: np.ndarray) -> np.ndarray: ...
+
+
+@dataclass(frozen=True)
+class View:
+    """How a source makes each decoded image the model's frame, before the resize.
+
+    The models' ``black_bars`` (``crop_bars``: :mod:`afvnn_cli.bars`) and
+    ``gaze_stabilisation`` (``stabilise``: :mod:`afvnn_cli.stabilise`), one for all the
+    models of a run (:func:`afvnn_cli.pipeline.view_of`). The default reads frames as
+    decoded.
+    """
+
+    stabilise: bool = False
+    crop_bars: bool = False
+
+    def preparer(self, size: tuple[int, int], fps: float | None) -> Preparer | None:
+        """A fresh stream's preparation, or None when the view reads frames as decoded."""
+        if self.crop_bars:
+            return _CroppedView(BarCrop(fps), GazeStabiliser(size, fps) if self.stabilise
+                                else None)
+        return GazeStabiliser(size, fps) if self.stabilise else None
+
+
+#: The view of a source that reads frames as decoded.
+AS_DECODED = View()
+
+
+class _CroppedView:
+    """Black bars cropped, then the stabiliser, which starts once the crop is fixed: the
+    frames before that (a fade in from black) pass whole and unwarped."""
+
+    def __init__(self, crop: BarCrop, stabiliser: GazeStabiliser | None):
+        self.crop, self.stabiliser = crop, stabiliser
+
+    def step(self, image: np.ndarray) -> np.ndarray:
+        image = self.crop.step(image)
+        if self.stabiliser is None or not self.crop.decided:
+            return image
+        return self.stabiliser.step(image)
+
+
 def make_frame(index: int, time_s: float, image: np.ndarray, size: tuple[int, int],
-               colour: bool = False, stabiliser: GazeStabiliser | None = None) -> Frame:
+               colour: bool = False, prepare: Preparer | None = None) -> Frame:
     """The :class:`Frame` of a decoded ``image``: gray at ``size`` for the model.
 
     With ``colour`` the image is kept too, as BGR at its own size (``source``);
     without, nothing but the model's frame is made. Every kind of source (video,
     in-memory frames, bag, live feed) makes its frames here, so the model reads
-    the same gray whether or not colour is kept. A ``stabiliser`` (one per stream)
-    warps the gray image at its own size (a large one shrunk by a whole factor first)
-    before the resize; ``source`` stays as decoded.
+    the same gray whether or not colour is kept. ``prepare``, one per stream
+    (:meth:`View.preparer`), crops or warps the gray image at its own size before the
+    resize; ``source`` stays as decoded.
     """
     image_gray = gray(image)
-    if stabiliser is not None:
-        image_gray = stabiliser.step(image_gray)
+    if prepare is not None:
+        image_gray = prepare.step(image_gray)
     return Frame(index, time_s, resize(image_gray, size), bgr(image) if colour else None)
-
-
-def stabiliser_for(stabilise: bool, size: tuple[int, int],
-                   fps: float | None) -> GazeStabiliser | None:
-    """A fresh stream's :class:`~afvnn_cli.stabilise.GazeStabiliser`, or None when off."""
-    return GazeStabiliser(size, fps) if stabilise else None
 
 
 def resize(image: np.ndarray, size: tuple[int, int]) -> np.ndarray:
@@ -147,8 +187,9 @@ class VideoSource:
         See :meth:`_open`.
     colour
         Keep each frame as decoded (BGR, own size) in :attr:`Frame.source`.
-    stabilise
-        Undo the camera's shake before the resize (:mod:`afvnn_cli.stabilise`).
+    view
+        How each image is prepared before the resize (:class:`View`: bars cropped,
+        shake undone); by default, as decoded.
 
     Raises
     ------
@@ -158,10 +199,10 @@ class VideoSource:
 
     def __init__(self, source: str | int | os.PathLike[str], size: tuple[int, int] = (128, 128),
                  decode_threads: int | None = None, colour: bool = False,
-                 stabilise: bool = False):
+                 view: View = AS_DECODED):
         self.source = _parse_source(source)
         self.colour = colour
-        self.stabilise = stabilise
+        self.view = view
         self.name = describe_source(source)
         self.size = size
         is_file = isinstance(self.source, str) and "://" not in self.source
@@ -259,10 +300,10 @@ class VideoSource:
         gray while the resize runs on the consumer's thread, beside the model: the
         work then splits more evenly over two cores (docs/performance.md).
         """
-        stabiliser = stabiliser_for(self.stabilise, self.size, self.fps)
+        prepare = self.view.preparer(self.size, self.fps)
         for index, image in enumerate(images):
             yield make_frame(index, self.time_of(index), image, self.size, self.colour,
-                             stabiliser)
+                             prepare)
 
     def close(self) -> None:
         self._cap.release()

@@ -1,11 +1,13 @@
-"""What gaze stabilisation costs per frame, against making the frame without it, side by side.
+"""What gaze stabilisation and cropping black bars cost per frame, against neither, side by side.
 
 Makes the model's 128x128 frames (:func:`afvnn_cli.video.make_frame`: gray, resize) from
 300 frames of a shaking textured view at 320x240 (the approach suite's size), 640x480,
 1280x720 and 1920x1080, without and with a :class:`~afvnn_cli.stabilise.GazeStabiliser`,
 and for the views it shrinks first (:data:`~afvnn_cli.stabilise.WORK_SCALE`) with one that
-warps at the source's own size, as round 10's did; and steps ``forward-camera``'s model
-on the 128x128 frames for scale. All interleaved over ``--repeats`` rounds so that the
+warps at the source's own size, as round 10's did; the 320x240 and 1280x720 views boxed
+(bars of 1/8 of the width at the sides, 4:3 in 16:9) whole and with their bars cropped
+(``black_bars: crop``), stabilised or not; and steps ``forward-camera``'s model on the
+128x128 frames for scale. All interleaved over ``--repeats`` rounds so that the
 machine's load falls on all alike. With ``--real DIR`` (by default the shared real
 clips beside the repository, when they are there; read in place, never copied) the
 first 150 frames of each of its clips are timed too, in two groups: those the stabiliser
@@ -23,6 +25,7 @@ import statistics
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import cv2
 import numpy as np
@@ -31,7 +34,7 @@ from afvnn_cli import stabilise
 from afvnn_cli.batch import find_videos
 from afvnn_cli.models.afvnn import AFVNNModel
 from afvnn_cli.params import load_params
-from afvnn_cli.video import VideoSource, make_frame
+from afvnn_cli.video import VideoSource, View, make_frame
 
 REPO = Path(__file__).resolve().parents[1]
 REAL = REPO.parent / "shared" / "data" / "real-clips"
@@ -82,12 +85,17 @@ def main() -> None:
     def frames(clips: list[tuple[list[np.ndarray], float]],
                work_scale: float | None) -> Callable[[], int]:
         """Make the frames, stabilised at up to ``work_scale`` times the model's size."""
+        return made(clips, lambda fps: None if work_scale is None
+                    else stabilise.GazeStabiliser(size, fps, work_scale))
+
+    def made(clips: list[tuple[list[np.ndarray], float]],
+             preparer: Callable[[float], Any]) -> Callable[[], int]:
+        """Make the frames, each clip prepared by a fresh ``preparer(fps)``."""
         def go() -> int:
             for images, fps in clips:
-                stabiliser = (None if work_scale is None
-                              else stabilise.GazeStabiliser(size, fps, work_scale))
+                prepare = preparer(fps)
                 for i, image in enumerate(images):
-                    make_frame(i, i / fps, image, size, stabiliser=stabiliser)
+                    make_frame(i, i / fps, image, size, prepare=prepare)
             return sum(len(images) for images, _ in clips)
         return go
 
@@ -118,6 +126,16 @@ def main() -> None:
         if any(shrunk(images[0]) for images, _ in clips_):
             variants[f"{name}: the same, warped at the source's own size"] = frames(
                 clips_, math.inf)
+    for name in ("320x240", "1280x720"):
+        images = views[name]
+        bar = images[0].shape[1] // 6  # 1/8 of the boxed width on each side
+        boxed = [([np.pad(image, ((0, 0), (bar, bar))) for image in images], 30.0)]
+        variants[f"{name} boxed: gray + resize, bars kept"] = frames(boxed, None)
+        for stabilised in (False, True):
+            view = View(stabilise=stabilised, crop_bars=True)
+            what = "crop bars + stabilise" if stabilised else "crop bars"
+            variants[f"{name} boxed: gray + {what} + resize"] = made(
+                boxed, lambda fps, view=view: view.preparer(size, fps))
     variants["forward-camera's model on the 128x128 frames"] = model
     times: dict[str, list[float]] = {k: [] for k in variants}
     for _ in range(args.repeats):

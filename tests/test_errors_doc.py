@@ -122,6 +122,9 @@ CASES: dict[str, Case] = {
     "models of one run (`--model afvnn,lgmd`) asking for different `gaze_stabilisation`":
         lambda tmp, clip: ["detect", str(clip), "--model", "afvnn,lgmd",
                            "--set", "gaze_stabilisation=translation"],
+    "models of one run asking for different `gaze_stabilisation` and `black_bars`":
+        lambda tmp, clip: ["detect", str(clip), "--model", "afvnn,lgmd",
+                           "--params", "forward-camera"],
     "NaN or infinity (`.nan`, `nan`, `inf`, `1e309`)": _params("B_l: .nan\n"),
     "a file over 1 MiB, or a pipe or device that never ends": _params("#" * (1 << 20) + "\n"),
     "YAML aliases expanding to more than 10,000 values": _params(

@@ -32,9 +32,9 @@ def decodes(monkeypatch: pytest.MonkeyPatch) -> list[str]:
     seen: list[str] = []
     real = frame_cache._decode
 
-    def spy(path, size, threads, stabilise):
+    def spy(path, size, threads, view):
         seen.append(os.fspath(path))
-        return real(path, size, threads, stabilise)
+        return real(path, size, threads, view)
 
     monkeypatch.setattr(frame_cache, "_decode", spy)
     return seen

@@ -132,7 +132,8 @@ def test_batch_says_which_retina_ran(tmp_path: Path) -> None:
     labels = write_labels_csv(tmp_path / "labels.csv", [(v.name, 30, 39) for v in paced])
     doc = tmp_path / "results.json"
     both = ("--params", "forward-camera", "--model", "afvnn,lgmd",
-            "--set", "lgmd.gaze_stabilisation=translation", "--labels", str(labels))
+            "--set", "lgmd.gaze_stabilisation=translation", "--set", "lgmd.black_bars=crop",
+            "--labels", str(labels))
     res = invoke("batch", str(tmp_path / "videos"), *both, "--jobs", "2", "--json", str(doc))
     assert res.exit_code == 0, res.output
     videos = {v["name"]: v["models"] for v in json.loads(doc.read_text())["videos"]}

@@ -12,7 +12,7 @@ import pytest
 from afvnn_cli.errors import OutputError, VideoError, VideoTruncatedError
 from afvnn_cli.models.afvnn import AFVNNModel
 from afvnn_cli.pipeline import run, run_models
-from afvnn_cli.video import prefetch
+from afvnn_cli.video import View, prefetch
 
 
 def _prefetch_threads() -> list[threading.Thread]:
@@ -224,9 +224,9 @@ def test_small_frames_decode_inline_on_one_decoder_thread(make_video, monkeypatc
 
     class Recording(pipeline.VideoSource):
         def __init__(self, source, size=(128, 128), decode_threads=None, colour=False,
-                     stabilise=False):
+                     view=View()):
             seen.append(decode_threads)
-            super().__init__(source, size, decode_threads, colour, stabilise)
+            super().__init__(source, size, decode_threads, colour, view)
 
     class Spy(AFVNNModel):
         def step(self, frames: np.ndarray) -> dict[str, np.ndarray]:

@@ -19,10 +19,10 @@ from afvnn_cli.models.afvnn import AFVNNModel
 from afvnn_cli.models.lgmd import LgmdModel
 from afvnn_cli.models.lgmd_params import LgmdParams
 from afvnn_cli.params import load_params
-from afvnn_cli.pipeline import run_bag, run_clip, run_in_memory, run_live
+from afvnn_cli.pipeline import run_bag, run_clip, run_in_memory, run_live, view_of
 from afvnn_cli.stabilise import GazeStabiliser, translation
 from afvnn_cli.synth import render
-from afvnn_cli.video import VideoSource, resize
+from afvnn_cli.video import VideoSource, View, resize
 
 REPO = Path(__file__).resolve().parents[1]
 SIDE = 256  # the source; the model's frames are 128 x 128
@@ -140,21 +140,24 @@ def test_a_shaken_approach_is_warned_with_it_and_missed_without(tmp_path: Path) 
     first = {}
     for mode in ("none", "translation"):
         params = replace(shipped, gaze_stabilisation=mode)
-        clip = load_frames(video, cache_dir=tmp_path / "cache", stabilise=mode != "none")
-        assert clip.stabilised is (mode != "none")
+        clip = load_frames(video, cache_dir=tmp_path / "cache",
+                           view=view_of([AFVNNModel(params)]))
+        assert clip.view.stabilise is (mode != "none")
         alarms = np.flatnonzero(run_clip(clip, [AFVNNModel(params)])[0].table["alarm"])
         first[mode] = next((int(a) for a in alarms if a >= regions[0][0] - 10), None)
     assert first["none"] is None or first["none"] > contact - 3
     assert first["translation"] is not None and first["translation"] <= contact - 3
     # The cache keeps the two decodes apart, and each is what decoding gives.
-    with VideoSource(video, stabilise=True) as source:
+    on = View(stabilise=True, crop_bars=True)  # forward-camera's view
+    with VideoSource(video, view=on) as source:
         decoded = np.stack([f.gray for f in source])
     assert np.array_equal(load_frames(video, cache_dir=tmp_path / "cache",
-                                      stabilise=True).frames, decoded)
-    assert not np.array_equal(load_frames(video, cache_dir=tmp_path / "cache").frames,
+                                      view=on).frames, decoded)
+    off = View(crop_bars=True)
+    assert not np.array_equal(load_frames(video, cache_dir=tmp_path / "cache", view=off).frames,
                               decoded)
     with pytest.raises(ParamError, match="not stabilised"):
-        run_clip(load_frames(video, cache_dir=tmp_path / "cache"),
+        run_clip(load_frames(video, cache_dir=tmp_path / "cache", view=off),
                  [AFVNNModel(replace(shipped, gaze_stabilisation="translation"))])
 
 

@@ -26,7 +26,7 @@ from afvnn_cli.evaluation.objectives import OBJECTIVES, Objective, parse_warning
 from afvnn_cli.models import MODELS, make_model, model_class
 from afvnn_cli.outputs import check_clashes
 from afvnn_cli.params import load_params
-from afvnn_cli.pipeline import stabilised
+from afvnn_cli.pipeline import view_of
 from afvnn_cli.tuning.clips import load_clips, pair_sources, plan_clips
 from afvnn_cli.tuning.evaluator import Evaluator
 from afvnn_cli.tuning.folds import DEFAULT_GROUP, group_keys
@@ -191,7 +191,7 @@ def tune(ctx: click.Context, folders: tuple[str, ...], labels: tuple[str, ...], 
         click.echo(f"afvnn: decoding {len(planned)} clips", err=True)
     cache = str(cache_folder(cache_dir)) if cache_dir else None
     first = make_model(model, start)
-    clips = load_clips(planned, first.frame_size, jobs, _warn, cache, stabilised([first]))
+    clips = load_clips(planned, first.frame_size, jobs, _warn, cache, view_of([first]))
     command = command_line(ctx)
     with Evaluator(clips, model, tolerance, jobs) as evaluator:
         tuner = Tuner(config, clips, evaluator, url, study_name or Path(out).stem, resume)

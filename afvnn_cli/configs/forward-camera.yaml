@@ -69,7 +69,7 @@
 #   versions, is the same; the suites' negatives alarmed are the same. Round 11 judges the
 #   shift on blurred frames, so that sensor noise does not refuse small true shifts: the
 #   shaken disc at 60 fps is warned >= 3 frames early on 12 of 12 seeds (8 before), the
-#   real clips' alarms unchanged. On real footage it adds 3-4 ms a frame, 1-1.5x the
+#   real clips' alarms unchanged. On real footage it adds 3-5 ms a frame, 0.9-1.5x the
 #   model's step (docs/performance.md). Runs with LGMD need
 #   --set lgmd.gaze_stabilisation=translation (one decode serves both models).
 #   ttc_onset_gate: 20 (round 12, by reasoning): an approach's sum M grows as TTC^-3.5, so in
@@ -99,6 +99,14 @@
 #   contact on the suites, the independent clips or the perturbed real clips. Over the whole
 #   window, as the other gates, it would lose the hawk, whose ~7 fps content fills the view
 #   in one step 9 frames before contact.
+#   black_bars: crop (round 15, by reasoning; afvnn_cli/bars.py): web footage is often boxed
+#   (4:3 in a 16:9 file), and resized with the scene the bars cost hits and add alarms: the
+#   real clips with bars of 1/8 of the side at the sides, or above and below, give 10/12 (8)
+#   at 2/12 and at 3/12. Cropped before the resize, 10/12 (8) at 0/12 and 11/12 (9) at 1/12.
+#   On the clips as shared it crops the two boxed ones, and the reversing car of ccd_000007
+#   then alarms one frame before the scored window, not in it: 10/12 (8) at 0/12 against
+#   11/12 (9). No synthetic clip has bars, and none alarms otherwise. Runs with LGMD need
+#   --set lgmd.black_bars=crop (one decode serves both models).
 # Expect the cross-validated figure on footage of your own, not the training one.
 alarm_rule: time-to-contact
 medulla_response: rectified   # |m|: edges of either sign of Eq. (5)'s sum; grows as TTC^-3.5
@@ -122,3 +130,4 @@ ttc_local_threshold: 0.5  # s: also alarm on one block's own time to contact ...
 ttc_local_expansion_gate: 0.65  # ... while the directions around it point outward
 ttc_local_radius: 6       # cells either way of the block's centre of activity
 gaze_stabilisation: translation  # undo a shaking camera's image shifts before the resize
+black_bars: crop          # crop black bars around the picture before the resize

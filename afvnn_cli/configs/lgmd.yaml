@@ -59,3 +59,4 @@ height: 128
 # Before the resize, undo a shaking camera's shifts ('translation') or not ('none'); every
 # model of a run must agree, since they share one decode.
 gaze_stabilisation: none
+black_bars: keep

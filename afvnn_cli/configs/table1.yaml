@@ -43,3 +43,4 @@ eps: 1.0e-06               # ours: Eq. (8) guard of the denominator Y_lob + Ybar
 width: 128                 # paper: 128 x 128 retina (multiples of 32)
 height: 128
 gaze_stabilisation: none   # ours: frames as decoded (the paper's camera is still)
+black_bars: keep           # ours: frames whole (the paper's camera had no bars)

@@ -12,7 +12,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from afvnn_cli.errors import ParamError
-from afvnn_cli.params import STABILISATION_CHOICES, STABILISATION_HELP, ParamTable, _p
+from afvnn_cli.params import (
+    BARS_CHOICES,
+    BARS_HELP,
+    STABILISATION_CHOICES,
+    STABILISATION_HELP,
+    ParamTable,
+    _p,
+)
 
 #: The I layer's 3x3 weights on the delayed P layer (Yue & Rind 2006).
 INHIBITION_KERNEL = [[1 / 8, 1 / 4, 1 / 8], [1 / 4, 0.0, 1 / 4], [1 / 8, 1 / 4, 1 / 8]]
@@ -60,6 +67,7 @@ class LgmdParams(ParamTable):
                     lo=3, hi=4096)
     height: int = _p(128, "Input height in pixels", lo=3, hi=4096)
     gaze_stabilisation: str = _p("none", STABILISATION_HELP, choices=STABILISATION_CHOICES)
+    black_bars: str = _p("keep", BARS_HELP, choices=BARS_CHOICES)
 
     def check(self) -> None:
         """The collision window must be able to hold ``n_sp`` spikes."""

@@ -20,7 +20,7 @@ from afvnn_cli.errors import AfvnnError, LabelsError, OutputError, VideoError
 from afvnn_cli.frame_cache import load_frames
 from afvnn_cli.labels import read_labels
 from afvnn_cli.rosbag import BagSource, is_bag
-from afvnn_cli.video import VideoSource
+from afvnn_cli.video import AS_DECODED, VideoSource, View
 
 Region = tuple[int, int]
 
@@ -121,15 +121,15 @@ def _prefixes(folders: Sequence[str]) -> list[str]:
 
 
 def decode(path: Path, size: tuple[int, int], cache_dir: str | None = None,
-           stabilise: bool = False) -> tuple[np.ndarray, float | None]:
+           view: View = AS_DECODED) -> tuple[np.ndarray, float | None]:
     """Every frame of ``path`` as model input, ``(N, H, W)`` uint8 read-only, and the fps.
 
     A ROS 2 bag (``.mcap``) gives its only image topic's frames and the frame rate
     of their header stamps, as ``afvnn batch`` reads it. With ``cache_dir`` a
     video's frames come from the frame cache
     (:func:`afvnn_cli.frame_cache.load_frames`), decoded and stored there on a
-    miss; bags bypass the cache, as in ``afvnn batch``. ``stabilise``: undo the
-    camera's shake before the resize, as the table's ``gaze_stabilisation`` asks.
+    miss; bags bypass the cache, as in ``afvnn batch``. ``view``: how each frame is made
+    before the resize, as the table asks (:func:`afvnn_cli.pipeline.view_of`).
 
     Raises
     ------
@@ -138,13 +138,13 @@ def decode(path: Path, size: tuple[int, int], cache_dir: str | None = None,
         bag has no image topic or several.
     """
     if is_bag(path):
-        source: BagSource | VideoSource = BagSource(path, size=size, stabilise=stabilise)
+        source: BagSource | VideoSource = BagSource(path, size=size, view=view)
     elif cache_dir is not None:
         clip = load_frames(path, size=size, cache_dir=cache_dir, decode_threads=1,
-                           stabilise=stabilise)
+                           view=view)
         return clip.frames, clip.fps
     else:
-        source = VideoSource(path, size, decode_threads=1, stabilise=stabilise)
+        source = VideoSource(path, size, decode_threads=1, view=view)
     frames = np.stack([f.gray for f in source])
     frames.flags.writeable = False
     return frames, source.fps
@@ -152,7 +152,7 @@ def decode(path: Path, size: tuple[int, int], cache_dir: str | None = None,
 
 def load_clips(planned: Sequence[Planned], size: tuple[int, int], jobs: int,
                warn: Callable[[str], None], cache_dir: str | None = None,
-               stabilise: bool = False) -> list[Clip]:
+               view: View = AS_DECODED) -> list[Clip]:
     """Decode every planned clip on ``jobs`` threads; a clip that fails is left out, warned.
 
     ``cache_dir``: read and fill the frame cache there (:func:`decode`).
@@ -164,7 +164,7 @@ def load_clips(planned: Sequence[Planned], size: tuple[int, int], jobs: int,
     """
     def one(p: Planned) -> Clip | None:
         try:
-            frames, fps = decode(p.path, size, cache_dir, stabilise)
+            frames, fps = decode(p.path, size, cache_dir, view)
         except OutputError:
             raise
         except AfvnnError as exc:

@@ -35,10 +35,10 @@ from afvnn_cli.params import ParamTable, check_value, from_mapping, read_yaml, y
 #: Fields never searched by default: the frame size is the decode's, precision and
 #: guards do not change what the model means. A ``--space`` entry can still search
 #: any but the frame size.
-NOT_SEARCHED = frozenset({"width", "height", "gaze_stabilisation", "precision", "eps",
+NOT_SEARCHED = frozenset({"width", "height", "gaze_stabilisation", "black_bars", "precision", "eps",
                           "luminance_scale@lgmd"})
 #: Fields whose decode would change: never searched (the frames are decoded once).
-FRAME_SIZE = frozenset({"width", "height", "gaze_stabilisation"})
+FRAME_SIZE = frozenset({"width", "height", "gaze_stabilisation", "black_bars"})
 
 #: Ranges that replace the default rule, by YAML key (``key@model`` for one model only).
 RANGES: dict[str, dict[str, Any]] = {
@@ -282,7 +282,7 @@ def build_space(model: str, cls: type[ParamTable], start: ParamTable,
                              f"(see 'afvnn params show --model {model}')")
         if key in FRAME_SIZE and key not in fixed_spec:
             raise ParamError(f"--space: '{key}' cannot be searched: clips are decoded once "
-                             "at the start's frame size and stabilisation")
+                             "at the start's frame size, stabilisation and black bars")
     for key in spec:
         if key not in by_key:
             raise ParamError(f"--space '{key}': only scalar parameters can be searched; "
