@@ -50,6 +50,10 @@ BARS_HELP = (
     "opposite edges, found on the stream's first lit frame and kept; 'keep' reads the "
     "frame whole (docs/model.md, Black bars). Applied where frames are made, as "
     "gaze_stabilisation; every model of a run must agree")
+#: The keys of a model's table that say how its frames are made, with their defaults: the
+#: frames are made once for all the models of a run (:func:`afvnn_cli.pipeline.view_of`),
+#: and once for all the trials of a study.
+VIEW_KEYS = {"gaze_stabilisation": "none", "black_bars": "keep"}
 
 #: Most bytes read from a parameter file: a table is a few hundred bytes, and a
 #: device or a runaway file (``/dev/zero``) must not fill the memory.

@@ -25,6 +25,7 @@ from afvnn_cli.interrupt import between_frames
 from afvnn_cli.models import PRIMARY, Model, make_model
 from afvnn_cli.models.base import tell_frame_rate
 from afvnn_cli.models.registry import as_table
+from afvnn_cli.params import VIEW_KEYS
 from afvnn_cli.progress import frame_progress
 from afvnn_cli.regions import regions_from_flags
 from afvnn_cli.rosbag import BagSource, is_bag
@@ -601,10 +602,6 @@ def frame_size(models: Sequence[Model]) -> tuple[int, int]:
         got = ", ".join(f"{name} {w}x{h}" for name, (w, h) in sizes.items())
         raise ParamError(f"models read the video once and must share the frame size; got {got}")
     return next(iter(sizes.values()))
-
-
-#: The keys of a model's table that say how its frames are made, with their defaults.
-VIEW_KEYS = {"gaze_stabilisation": "none", "black_bars": "keep"}
 
 
 def view_of(models: Sequence[Model]) -> View:

@@ -30,15 +30,21 @@ from pathlib import Path
 from typing import Any
 
 from afvnn_cli.errors import ParamError
-from afvnn_cli.params import ParamTable, check_value, from_mapping, read_yaml, yaml_key
+from afvnn_cli.params import (
+    VIEW_KEYS,
+    ParamTable,
+    check_value,
+    from_mapping,
+    read_yaml,
+    yaml_key,
+)
 
+#: Fields whose decode would change: never searched (the frames are decoded once).
+FRAME_SIZE = frozenset({"width", "height", *VIEW_KEYS})
 #: Fields never searched by default: the frame size is the decode's, precision and
 #: guards do not change what the model means. A ``--space`` entry can still search
 #: any but the frame size.
-NOT_SEARCHED = frozenset({"width", "height", "gaze_stabilisation", "black_bars", "precision", "eps",
-                          "luminance_scale@lgmd"})
-#: Fields whose decode would change: never searched (the frames are decoded once).
-FRAME_SIZE = frozenset({"width", "height", "gaze_stabilisation", "black_bars"})
+NOT_SEARCHED = FRAME_SIZE | {"precision", "eps", "luminance_scale@lgmd"}
 
 #: Ranges that replace the default rule, by YAML key (``key@model`` for one model only).
 RANGES: dict[str, dict[str, Any]] = {
