@@ -223,6 +223,11 @@ class Params(ParamTable):
         0, "alarm_rule 'time-to-contact': ... and over this many network steps, at most the "
         "frames of ttc_persist (a frame repeat_threshold skips repeats the last measurement "
         "instead of confirming it); 0: frames alone", lo=0, hi=1000)
+    ttc_persist_share: float = _p(
+        0.0, "alarm_rule 'time-to-contact': the cue need hold no longer than this share of "
+        "the time to contact it reads (a wait of 0.1 s is a third of the warning at 0.3 s "
+        "to contact), nor for fewer frames than ttc_persist_steps; 0: ttc_persist alone",
+        lo=0, hi=1)
     windows: str = _p(
         "frames", "Units of l, S_p, N_p: 'frames' as the paper, or 'seconds': counted at "
         "reference_fps and rescaled to the video's frame rate", choices=("frames", "seconds"))

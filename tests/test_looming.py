@@ -106,6 +106,39 @@ def test_persistence_over_network_steps_ignores_held_frames() -> None:
     assert Persistence(1, steps=2).step(np.array([True]), True)[0]
 
 
+def test_persist_share_waits_a_share_of_the_time_to_contact() -> None:
+    # 0.1 s at 60 fps is 6 frames; a quarter of 0.2 s to contact is 3 frames.
+    def first_alarm(ttc: float, share: float, stepped: tuple[bool, ...] = (True,) * 8) -> int:
+        p = Persistence(6, steps=2, share=share, fps=60.0)
+        alarms = [bool(p.step(np.array([True]), s, ttc=np.array([ttc]))[0]) for s in stepped]
+        return alarms.index(True) + 1 if True in alarms else 0
+
+    assert first_alarm(0.2, 0.0) == 6
+    assert first_alarm(0.2, 0.25) == 3
+    assert first_alarm(1.0, 0.25) == 6  # 15 frames: never longer than the span
+    # Never fewer frames than the steps asked for, and those steps are still asked for.
+    assert first_alarm(0.01, 0.25) == 2
+    assert first_alarm(0.01, 0.25, (True, False, False, True)) == 4
+
+
+def test_persist_share_only_adds_alarm_frames() -> None:
+    rng = np.random.default_rng(0)
+    n, batch = 400, 8
+    condition = rng.random((n, batch)) < 0.8
+    ttc = rng.uniform(0.0, 1.0, (n, batch))
+    stepped = rng.random(n) < 0.7
+    plain = Persistence(6, batch, steps=2, fps=60.0)
+    shared = Persistence(6, batch, steps=2, share=0.25, fps=60.0)
+    frames = list(zip(condition, stepped, ttc, strict=True))
+    a = np.array([plain.step(c, s, ttc=t) for c, s, t in frames])
+    b = np.array([shared.step(c, s, ttc=t) for c, s, t in frames])
+    assert not (a & ~b).any()  # every frame alarmed without the share is alarmed with it
+    assert (b & ~a).any()
+    # Where the share asks for the whole span (ttc >= 0.4 s here), it changes nothing.
+    long = ttc >= 6 / (0.25 * 60.0)
+    assert np.array_equal(a[long], b[long])
+
+
 @pytest.mark.parametrize(("seconds", "fps", "frames"), [(0.1, 30.0, 3), (0.1, 25.0, 3),
                                                         (0.1, 20.0, 2), (0.0, 30.0, 1)])
 def test_window_frames_cover_the_span(seconds: float, fps: float, frames: int) -> None:
@@ -206,7 +239,7 @@ def test_largest_step_is_the_largest_rise_of_the_log_in_the_window() -> None:
 def test_the_onset_gate_refuses_an_object_entering_the_view(tmp_path: Path) -> None:
     # A large disc sweeping into a still textured view: its sum M leaps from the codec
     # noise to 50-100 times that in one step, and the log slope across the leap reads
-    # as a time to contact of 0.2 s (frames 13-17). No approach grows 20-fold in one step
+    # as a time to contact of 0.2 s (frames 12-17). No approach grows 20-fold in one step
     # before its last frame.
     stream, _ = render("translation-near", size=(256, 256), frames=80, fps=30.0, seed=0)
     path = tmp_path / "entering.mp4"
@@ -214,7 +247,7 @@ def test_the_onset_gate_refuses_an_object_entering_the_view(tmp_path: Path) -> N
     shipped = load_params("forward-camera")
     assert shipped.ttc_onset_gate == 20.0
     ungated = replace(shipped, ttc_onset_gate=0.0)
-    assert np.flatnonzero(detect(path, ungated)["alarm"]).tolist() == [13, 14, 15, 16, 17]
+    assert np.flatnonzero(detect(path, ungated)["alarm"]).tolist() == [12, 13, 14, 15, 16, 17]
     assert not detect(path, shipped)["alarm"].any()
     # An approach's sum grows smoothly: the same alarms, gate or not.
     loom = looming_frames(n=40, contact=36)
@@ -245,7 +278,7 @@ def test_layout_change_tells_a_cut_from_motion_within_a_shot() -> None:
 def test_the_cut_gate_refuses_an_approach_begun_across_a_cut() -> None:
     # A far object drifting across a still view, then a cut to a pan over another texture:
     # every cell's motion jumps at once, and the log slope across the jump reads as a time
-    # to contact of about 0.2 s, 6-8 frames after the cut.
+    # to contact of about 0.2 s, 2-8 frames after the cut.
     def shot(name: str, seed: int) -> list[np.ndarray]:
         return list(render(name, size=(128, 128), frames=45, fps=30.0, seed=seed)[0])
     frames = shot("translation-far", 1) + shot("pan", 2)
@@ -253,7 +286,7 @@ def test_the_cut_gate_refuses_an_approach_begun_across_a_cut() -> None:
     assert shipped.ttc_cut_gate == 0.4
     assert _layout_change(frames[44], frames[45]) > shipped.ttc_cut_gate
     ungated = _run(AFVNNModel(replace(shipped, ttc_cut_gate=0.0)), frames, 30.0)["alarm"]
-    assert np.flatnonzero(ungated).tolist() == [51, 52, 53]
+    assert np.flatnonzero(ungated).tolist() == [47, 50, 51, 52, 53]
     assert not _run(AFVNNModel(shipped), frames, 30.0)["alarm"].any()
 
 
@@ -287,8 +320,10 @@ def test_the_expansion_window_carries_the_gate_over_a_one_step_dip() -> None:
     stream, regions = render("ttc-ground", size=(320, 240), frames=180, fps=60.0, seed=3)
     frames = [cv2.resize(f, (128, 128), interpolation=cv2.INTER_AREA) for f in stream]
     (start, contact), = regions
-    # The whole view's cue alone: the block cue has an expansion gate of its own.
-    shipped = replace(load_params("forward-camera"), ttc_local_threshold=0.0)
+    # The whole view's cue alone: the block cue has an expansion gate of its own. And the
+    # whole 0.1 s of persistence: ttc_persist_share would shorten the wait after the reset.
+    shipped = replace(load_params("forward-camera"), ttc_local_threshold=0.0,
+                      ttc_persist_share=0.0)
     assert shipped.ttc_expansion_window == 0.1
     one_frame = _run(AFVNNModel(replace(shipped, ttc_expansion_window=0.0)), frames, 60.0)
     assert not one_frame["alarm"][:contact + 1].any()
@@ -327,7 +362,7 @@ def test_new_options_change_nothing_while_off() -> None:
     moved = Params(ttc_threshold=5.0, ttc_exponent=1.0, growth_window=1.0, growth_floor=1.0,
                    ttc_min_level=0.0, ttc_expansion_gate=-1.0, ttc_persist=0.0, ttc_border_gate=0.3,
                    ttc_flicker_gate=0.1, ttc_onset_gate=2.0, ttc_cut_gate=0.05,
-                   ttc_expansion_window=0.5, ttc_persist_steps=3,
+                   ttc_expansion_window=0.5, ttc_persist_steps=3, ttc_persist_share=0.5,
                    reference_fps=60.0,
                    network_rate="reference", ttc_local_threshold=0.5,
                    ttc_local_expansion_gate=0.0, ttc_local_radius=3.0)
@@ -542,6 +577,26 @@ def test_persist_steps_change_nothing_where_every_frame_steps() -> None:
     assert on["alarm"].any()
     for key in on:
         assert np.array_equal(on[key], off[key]), key
+
+
+def test_persist_share_warns_the_suites_shaken_disc_three_frames_early(tmp_path: Path) -> None:
+    # The approach suite's ttc_disc_jitter at 30 fps (seed 1): the cue holds from 4 frames
+    # before contact, so 0.1 s of it (3 frames) alarms 2 frames before; its time to contact
+    # reads under 0.27 s by then, a quarter of which is 2 frames: 3 frames before.
+    stream, regions = render("ttc-looming", size=(320, 240), frames=90, fps=30.0, seed=1,
+                             shake=0.008)
+    path = tmp_path / "jitter.mp4"
+    write_video(path, stream, 30.0, (320, 240))
+    (start, contact), = regions
+    shipped = load_params("forward-camera")
+    assert shipped.ttc_persist_share == 0.25
+
+    def warning(params: Params) -> int:
+        alarm = detect(path, params)["alarm"].to_numpy()
+        return contact - (start - 10 + int(np.flatnonzero(alarm[start - 10:contact + 1])[0]))
+
+    assert warning(replace(shipped, ttc_persist_share=0.0)) == 2
+    assert warning(shipped) == 3
 
 
 def test_repeated_frames_hold_the_network() -> None:

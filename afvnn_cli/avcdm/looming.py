@@ -105,6 +105,11 @@ class Persistence:
     A run may be refused its start (``start`` False, as across a cut to another shot);
     once begun it goes on while the condition holds.
 
+    With ``share`` > 0, a frame's time to contact shortens the wait: the run needs only
+    ``ceil(share * ttc * fps)`` frames where that is fewer than ``span``, and never
+    fewer than ``steps`` (nor than 1). A wait that is a fixed time costs a warning more of
+    what is left the nearer the contact: 0.1 s is a third of 0.3 s.
+
     Examples
     --------
     >>> p = Persistence(span=3, steps=2)
@@ -113,22 +118,32 @@ class Persistence:
     >>> p = Persistence(span=2)
     >>> [bool(p.step(np.array([True]), start=np.array([ok]))[0]) for ok in (False, True, False)]
     [False, False, True]
+    >>> p = Persistence(span=6, steps=2, share=0.25, fps=60.0)
+    >>> [bool(p.step(np.array([True]), ttc=np.array([t]))[0]) for t in (0.3, 0.2, 0.1)]
+    [False, False, True]
     """
 
-    def __init__(self, span: int, batch: int = 1, steps: int = 0):
+    def __init__(self, span: int, batch: int = 1, steps: int = 0, share: float = 0.0,
+                 fps: float = 30.0):
         self.span, self.steps = span, min(steps, span)
+        self.share, self.fps = share, fps
         self._run = np.zeros(batch, dtype=np.int64)
         self._stepped = np.zeros(batch, dtype=np.int64)
 
     def step(self, condition: np.ndarray, stepped: bool = True,
-             start: np.ndarray | None = None) -> np.ndarray:
+             start: np.ndarray | None = None, ttc: np.ndarray | None = None) -> np.ndarray:
         """Feed one frame's condition per stream; ``stepped``: whether the network stepped;
-        ``start``: where a run may begin on this frame (None: everywhere)."""
+        ``start``: where a run may begin on this frame (None: everywhere); ``ttc``: the
+        time to contact the condition read, seconds, for ``share`` (None: ``span``)."""
         if start is not None:
             condition = condition & ((self._run > 0) | start)
         self._run = np.where(condition, self._run + 1, 0)
         self._stepped = np.where(condition, self._stepped + stepped, 0)
-        return (self._run >= self.span) & (self._stepped >= self.steps)
+        need: np.ndarray | int = self.span
+        if self.share > 0 and ttc is not None:
+            need = np.clip(np.ceil(self.share * ttc * self.fps - 1e-9), max(1, self.steps),
+                           self.span)
+        return (self._run >= need) & (self._stepped >= self.steps)
 
 
 class RecentValues:
@@ -200,22 +215,24 @@ class BlockLooming:
         Of each block's :class:`GrowthRate`; ``floor`` and ``level`` are for one block.
     level, threshold, exponent, gate, radius
         As above; ``exponent`` is ``n`` of :func:`time_to_contact`.
-    expansion_frames, persist_frames, persist_steps
-        Frames the expansion is averaged over, frames the cue must hold, and network steps
-        it must hold over (:class:`Persistence`).
+    expansion_frames, persist_frames, persist_steps, persist_share
+        Frames the expansion is averaged over, frames the cue must hold, network steps it
+        must hold over, and the share of the time to contact that is wait enough
+        (:class:`Persistence`).
     batch, blocks
         Streams, and blocks per stream.
     """
 
     def __init__(self, *, span: int, fps: float, floor: float, level: float, threshold: float,
                  exponent: float, gate: float, radius: float, expansion_frames: int,
-                 persist_frames: int, persist_steps: int, batch: int, blocks: int):
+                 persist_frames: int, persist_steps: int, persist_share: float, batch: int,
+                 blocks: int):
         self.level, self.threshold, self.exponent = level, threshold, exponent
         self.gate, self.radius = gate, radius
         self.batch, self.blocks = batch, blocks
         self.growth = GrowthRate(span, fps, floor, batch * blocks)
         self.expansion = RecentValues(expansion_frames, batch * blocks)
-        self.persistence = Persistence(persist_frames, batch, persist_steps)
+        self.persistence = Persistence(persist_frames, batch, persist_steps, persist_share, fps)
 
     def step(self, M: np.ndarray, m2: np.ndarray, primed: bool, allowed: np.ndarray,
              stepped: bool = True, start: np.ndarray | None = None
@@ -250,5 +267,5 @@ class BlockLooming:
         ttc = np.where((sums >= self.level) & outward, time_to_contact(g, self.exponent),
                        NO_CONTACT)
         least = ttc.min(axis=1)
-        alarm = self.persistence.step((least <= self.threshold) & allowed, stepped, start)
+        alarm = self.persistence.step((least <= self.threshold) & allowed, stepped, start, least)
         return alarm, least

@@ -107,6 +107,15 @@
 #   then alarms one frame before the scored window, not in it: 10/12 (8) at 0/12 against
 #   11/12 (9). No synthetic clip has bars, and none alarms otherwise. Runs with LGMD need
 #   --set lgmd.black_bars=crop (one decode serves both models).
+#   ttc_persist_share: 0.25 (round 16, by reasoning; neighbours measured): the cue's 0.1 s
+#   wait shortens to a quarter of the time to contact it reads (never under 2 network
+#   steps), since a fixed wait costs a late-seen object most of its warning: 6 frames at 60
+#   fps when 0.2-0.3 s remain. Above 0.4 s it changes nothing. Real clips as shared and at
+#   ~15 and ~10 fps: every outcome the same (10/12 (8) at 0/12 as shared). Suite 28/28 (27
+#   -> 28 >= 3 frames early) at 2/27; the jittering disc of independent_stimuli.py, unseen
+#   seeds 4-13 at 60 fps, 3/10 -> 7/10 >= 3 frames early, its still twin 0/20; no negative
+#   alarmed more on any clip set measured. At 0.15 one-frame alarms appear outside the
+#   labels, at 0.1 2/12 real negatives alarm (docs/model.md).
 # Expect the cross-validated figure on footage of your own, not the training one.
 alarm_rule: time-to-contact
 medulla_response: rectified   # |m|: edges of either sign of Eq. (5)'s sum; grows as TTC^-3.5
@@ -126,6 +135,7 @@ ttc_onset_gate: 20        # no alarm across a 20-fold rise of sum M in one step 
 ttc_cut_gate: 0.4         # no approach begins across a cut to another shot
 ttc_persist: 0.1          # s the cue must hold
 ttc_persist_steps: 2      # ... over 2 network steps: a frame the clock holds repeats one
+ttc_persist_share: 0.25   # ... or a quarter of the time to contact it reads, if shorter
 ttc_local_threshold: 0.5  # s: also alarm on one block's own time to contact ...
 ttc_local_expansion_gate: 0.65  # ... while the directions around it point outward
 ttc_local_radius: 6       # cells either way of the block's centre of activity

@@ -132,7 +132,7 @@ class AFVNNModel:
         self.recent_expansion = RecentValues(window_frames(P.ttc_expansion_window, fps),
                                              self.batch)
         self.persistence = Persistence(window_frames(P.ttc_persist, fps), self.batch,
-                                       P.ttc_persist_steps)
+                                       P.ttc_persist_steps, P.ttc_persist_share, fps)
         self.blocks = (self._block_cue(span, fps, retina) if self.rule is AlarmRule.TIME_TO_CONTACT
                        and P.ttc_local_threshold > 0 else None)
 
@@ -148,7 +148,8 @@ class AFVNNModel:
             gate=P.ttc_local_expansion_gate, radius=P.ttc_local_radius,
             expansion_frames=window_frames(P.ttc_expansion_window, fps),
             persist_frames=window_frames(P.ttc_persist, fps),
-            persist_steps=P.ttc_persist_steps, batch=self.batch,
+            persist_steps=P.ttc_persist_steps, persist_share=P.ttc_persist_share,
+            batch=self.batch,
             blocks=len(block_centres(R, S)))
 
     def step(self, frames: np.ndarray) -> dict[str, np.ndarray]:
@@ -242,7 +243,7 @@ class AFVNNModel:
         # A cut cannot begin an approach; one seen before it goes on (ttc_cut_gate).
         unbroken = (self.cuts.step(frames) <= P.ttc_cut_gate
                     if P.ttc_cut_gate > 0 else None)
-        alarm = self.persistence.step(i_t & steady, stepped, unbroken)
+        alarm = self.persistence.step(i_t & steady, stepped, unbroken, ttc)
         records = {"growth_rate": g, "time_to_contact": ttc, "expansion_index": expansion}
         if self.blocks is not None:
             block_alarm, records["block_time_to_contact"] = self.blocks.step(
