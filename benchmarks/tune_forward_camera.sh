@@ -5,8 +5,9 @@
 #   benchmarks/tune_forward_camera.sh [OUTDIR]        (default /tmp/afvnn-tune)
 #
 # Environment: AFVNN_REAL_CLIPS (default ../shared/data/real-clips beside the repository),
-# TRIALS (40), JOBS (2). About 11 min on 2 cores (3.3 s a trial for AFVNN, 0.5 s for LGMD,
-# on the 24 real clips plus the 55-clip suite). The real clips are read in place, never copied.
+# TRIALS (40), JOBS (2). About 6 min on 2 idle cores (1.8 s a trial for AFVNN, 0.2 s for
+# LGMD, on the 24 real clips plus the 55-clip suite; 2026-12-24). The real clips are read in
+# place, never copied.
 set -euo pipefail
 
 here=$(cd "$(dirname "$0")/.." && pwd)

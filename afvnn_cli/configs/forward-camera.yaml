@@ -16,6 +16,10 @@
 #   No study (all clips, or any fold) beat this setting, trial 0, so it is shipped as is:
 #   cross-validated (held out, pooled) 0.823: real 10/12 collisions hit, 0/12 negatives alarmed;
 #   suite 26/28 hit (24 at least 3 frames before contact), 3/27 negatives alarmed.
+#   Run again on this file in round 17 (2026-12-24, the nine cue keys of the script): no
+#   fold's study beats it, so held out it scores as on all clips, 0.899: real 10/12 hit,
+#   0/12 alarmed; suite 28/28 hit (28 at least 3 frames early), 2/27 alarmed. The fit on all
+#   clips found 0.924 there, which no fold confirms; it is not shipped.
 #   These values were chosen while studying the same clips; the research estimate with only
 #   three values chosen per fold is 10.0/12 hit at 1.2/12 alarmed.
 #   Paper default: real 5/12 hit, 2/12 alarmed. LGMD tuned the same way, held out: 0.164,
