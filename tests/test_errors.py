@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import errno
 import json
@@ -499,19 +500,28 @@ def test_full_disk_mid_run_aborts_every_output(clip: Path, tmp_path: Path,
 
 @pytest.mark.slow
 def test_ctrl_c_mid_video_keeps_the_frames_processed(tmp_path: Path) -> None:
-    n = 1500
+    n = 6000
     video = write_video(tmp_path / "long.avi", looming_frames(n, size=64, contact=n - 10), FPS)
     csv_path, mcap_path = tmp_path / "long.csv", tmp_path / "long.mcap"
-    # A large retina slows every frame, so the signal surely lands mid-video.
+    # A large retina slows every frame, and the signal goes as soon as rows reach the disk
+    # (a buffer's worth), so it lands mid-video however fast the machine: a fixed wait
+    # let an idle machine finish first.
     proc = subprocess.Popen(
         [sys.executable, "-m", "afvnn_cli", "detect", str(video), "--csv", str(csv_path),
          "--mcap", str(mcap_path), "--set", "width=256", "--set", "height=256"],
         env={**os.environ, "CI": "1"}, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+    def writing() -> bool:
+        for p in tmp_path.glob(".afvnn-*.tmp"):
+            with contextlib.suppress(FileNotFoundError):  # renamed or removed meanwhile
+                if p.stat().st_size >= 4096:
+                    return True
+        return False
+
     deadline = time.monotonic() + 60
-    while not list(tmp_path.glob(".afvnn-*.tmp")) and time.monotonic() < deadline:
+    while not writing() and time.monotonic() < deadline:
         assert proc.poll() is None, proc.communicate()
-        time.sleep(0.01)
-    time.sleep(0.5)  # some frames
+        time.sleep(0.005)
     proc.send_signal(signal.SIGINT)
     stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130, stderr
