@@ -14,9 +14,10 @@ from click.testing import CliRunner
 from afvnn_cli.cli.main import cli
 from afvnn_cli.labels import read_labels
 from afvnn_cli.synth import SCENARIOS, render
+from afvnn_cli.synth import suite as suite_module
 from afvnn_cli.synth.mipmap import Mipmap, band
 from afvnn_cli.synth.spec import Clip
-from afvnn_cli.synth.suite import SUITES, Entry, suite
+from afvnn_cli.synth.suite import ROBOT, SUITES, Entry, suite
 from afvnn_cli.synth.timed import focal
 
 FLAT = {"noise": 0.0, "background": "uniform", "bg_level": 200.0, "object_level": 0.0}
@@ -215,9 +216,43 @@ def test_cli_suite_writes_each_clip_at_its_own_fps_and_size(tmp_path: Path,
         cap.release()
 
 
+def test_a_timed_suite_at_another_rate_is_the_same_motion_over_the_same_seconds() -> None:
+    at25 = suite("robot", fps=25.0)
+    assert [e.stem for e in at25] == [e.stem.replace("_30fps", "_25fps")
+                                      for e in ROBOT if e.fps == 30.0]
+    for e, ref in zip(at25, (e for e in ROBOT if e.fps == 30.0), strict=True):
+        assert (e.fps, e.frames, e.scenario, e.size, e.params) == (
+            25.0, 75, ref.scenario, ref.size, ref.params)
+    # The contact, 2.7 s in, is the last frame before it at each rate.
+    _, regions = render("ttc-looming", size=(64, 48), frames=75, fps=25.0)
+    assert regions[-1][1] == math.ceil(2.7 * 25.0) - 1
+
+
+def test_cli_suite_at_a_rate_writes_each_clip_once_at_it(tmp_path: Path,
+                                                         monkeypatch) -> None:
+    monkeypatch.setattr(suite_module, "_TIMED", {"approach": (
+        ("a", "ttc-looming", {"contact_s": 0.1}),)})
+    monkeypatch.setattr(suite_module, "APPROACH_SECONDS", 0.2)
+    out = tmp_path / "out"
+    result = CliRunner().invoke(cli, ["synth", str(out), "--suite", "approach", "--fps", "20",
+                                      "--size", "256x256", "-q"], prog_name="afvnn")
+    assert result.exit_code == 2  # a suite still fixes each clip's size
+    result = CliRunner().invoke(cli, ["synth", str(out), "--suite", "approach", "--fps", "20",
+                                      "-q"], prog_name="afvnn")
+    assert result.exit_code == 0, result.output
+    assert sorted(p.name for p in out.iterdir()) == ["a_20fps.mp4", "labels.csv"]
+    cap = cv2.VideoCapture(str(out / "a_20fps.mp4"))
+    assert cap.get(cv2.CAP_PROP_FPS) == pytest.approx(20.0)
+    assert cap.get(cv2.CAP_PROP_FRAME_COUNT) == 4
+    cap.release()
+
+
 @pytest.mark.parametrize("args,message", [
     (["--suite", "nope"], "unknown suite 'nope'"),
-    (["--suite", "approach", "--fps", "30"], "--suite sets each clip's own --fps"),
+    (["--suite", "classic", "--fps", "30"], "--fps applies to the approach and robot suites"),
+    (["--suite", "all", "--fps", "30"], "--fps applies to the approach and robot suites"),
+    (["--suite", "robot", "--fps", "0"], "--fps must be positive, got 0"),
+    (["--suite", "approach", "--frames", "30"], "--suite sets each clip's own --frames"),
     (["--suite", "approach", "-s", "pan"], "--suite sets each clip's own --scenario"),
 ])
 def test_cli_suite_bad_input_exits_2_with_one_line(tmp_path: Path, args: list[str],

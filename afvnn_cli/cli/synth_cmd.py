@@ -66,8 +66,9 @@ def _region_text(regions: list[tuple[int, int]]) -> str:
 
 
 _FIXED_BY_SUITE = {"--scenario": "names", "--name": "stem", "--size": "size_text",
-                   "--fps": "fps", "--frames": "frames"}
-"""Options a suite fixes per clip (flag -> click parameter name)."""
+                   "--frames": "frames"}
+"""Options a suite fixes per clip (flag -> click parameter name); ``--fps`` re-times the
+approach and robot suites instead."""
 
 
 @click.command()
@@ -81,7 +82,8 @@ _FIXED_BY_SUITE = {"--scenario": "names", "--name": "stem", "--size": "size_text
               help="Random seed: same seed, byte-identical frames.")
 @click.option("--size", "size_text", default="256x256", show_default=True, metavar="WxH",
               help="Frame size in pixels (even numbers).")
-@click.option("--fps", type=float, default=25.0, show_default=True, help="Frame rate.")
+@click.option("--fps", type=float, default=25.0, show_default=True,
+              help="Frame rate (with --suite approach or robot: every clip at this rate).")
 @click.option("--frames", type=int, default=80, show_default=True, help="Frames per clip.")
 @click.option("--format", "fmt", type=click.Choice(sorted(FORMATS)), default="mp4",
               show_default=True, help="mp4 (mp4v codec) or avi (MJPG, near lossless).")
@@ -103,8 +105,9 @@ def synth(outdir: str | None, names: tuple[str, ...], stem: str | None, seed: in
     frame (ttc-* and ego-* scenarios: where the image edge's speed reaches
     label_speed); negatives get an empty row. labels.csv is merged with an existing
     one. --suite approach renders the constant-speed approaches and their negatives
-    at 30 and 60 fps, --suite robot the same for a ground robot's low camera, --suite
-    all both and the classic scenarios. See docs/stimuli.md.
+    at 30 and 60 fps (with --fps F, once at F over the same 3 s), --suite robot the
+    same for a ground robot's low camera, --suite all both and the classic scenarios.
+    See docs/stimuli.md.
     """
     if list_:
         print_list()
@@ -117,7 +120,8 @@ def synth(outdir: str | None, names: tuple[str, ...], stem: str | None, seed: in
                  if ctx.get_parameter_source(dest) is not ParameterSource.DEFAULT]
         if fixed:
             raise SynthError(f"--suite sets each clip's own {', '.join(fixed)}")
-        entries = list(suite(suite_name))
+        timed = ctx.get_parameter_source("fps") is not ParameterSource.DEFAULT
+        entries = list(suite(suite_name, fps if timed else None))
     else:
         chosen = list(dict.fromkeys(names)) or list(SCENARIOS)
         for name in chosen:

@@ -85,14 +85,17 @@ _CLASSIC = ("looming", "looming-bright", "ground-approach", "car-approach", "rec
 
 
 
-def _timed(settings: tuple[tuple[str, str, Mapping[str, Any]], ...]) -> tuple[Entry, ...]:
+def _timed(settings: tuple[tuple[str, str, Mapping[str, Any]], ...],
+           rates: tuple[float, ...] = APPROACH_FPS) -> tuple[Entry, ...]:
     return tuple(Entry(f"{stem}_{fps:g}fps", name, APPROACH_SIZE, fps,
                        round(APPROACH_SECONDS * fps), params)
-                 for stem, name, params in settings for fps in APPROACH_FPS)
+                 for stem, name, params in settings for fps in rates)
 
 
 APPROACH = _timed(_APPROACH)
 ROBOT = _timed(_ROBOT)
+#: The suites whose clips last APPROACH_SECONDS at any frame rate (``suite(name, fps=)``).
+_TIMED = {"approach": _APPROACH, "robot": _ROBOT}
 CLASSIC = tuple(Entry(name, name, (256, 256), 25.0, 80) for name in _CLASSIC)
 
 SUITES: dict[str, tuple[Entry, ...]] = {
@@ -103,15 +106,28 @@ SUITES: dict[str, tuple[Entry, ...]] = {
 }
 
 
-def suite(name: str) -> tuple[Entry, ...]:
-    """The entries of suite ``name``.
+def suite(name: str, fps: float | None = None) -> tuple[Entry, ...]:
+    """The entries of suite ``name``; with ``fps``, a timed suite at that rate instead.
+
+    The approach and robot suites are the same motion over the same 3 s at any rate, so
+    they can be rendered at a camera's own frame rate (a 25 fps dash cam's): each clip
+    once, at ``fps``, named ``STEM_{fps}fps``.
 
     Raises
     ------
     SynthError
-        Unknown suite (the message lists the known ones).
+        Unknown suite (the message lists the known ones), ``fps`` for a suite whose
+        clips count frames (classic, all), or a rate that is not positive.
     """
     try:
-        return SUITES[name]
+        entries = SUITES[name]
     except KeyError:
         raise SynthError(f"unknown suite {name!r} (known: {', '.join(SUITES)})") from None
+    if fps is None:
+        return entries
+    if name not in _TIMED:
+        raise SynthError(f"--fps applies to the {' and '.join(_TIMED)} suites, whose clips "
+                         f"last {APPROACH_SECONDS:g} s at any rate")
+    if not fps > 0:
+        raise SynthError(f"--fps must be positive, got {fps:g}")
+    return _timed(_TIMED[name], (fps,))
