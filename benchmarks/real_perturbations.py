@@ -9,8 +9,10 @@ becomes 15 or 10, 25 becomes 12.5, 20 becomes 20 or 10), either as it is or aver
 the n frames it stands for, as a slower camera whose shutter stays open for the whole
 frame time would blur the motion, or written back at the source's rate with each kept
 frame repeated n times (15 or 10 fps content in the source's file, as a rate conversion
-for the web leaves it; re-encoded, so the repeats differ by the codec's noise). Labels
-follow the frames. Each version is
+for the web leaves it; re-encoded, so the repeats differ by the codec's noise), or
+converted to 25 or 20 fps as a rate converter does it (at each output frame's time the
+latest source frame: 30 fps loses every sixth or every third frame; clips at the target
+rate or below are kept). Labels follow the frames. Each version is
 scored by ``afvnn batch --tolerance 10`` as docs/evaluation.md scores the originals:
 collisions hit (an alarm from 10 frames before the labelled region up to contact), how
 many >= 3 frames before contact, and negatives alarmed. About a minute a version here:
@@ -23,6 +25,7 @@ many >= 3 frames before contact, and negatives alarmed. About a minute a version
 from __future__ import annotations
 
 import csv
+import math
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -33,9 +36,11 @@ import numpy as np
 from hits import real_clip_parser, scored
 
 Change = Callable[[np.ndarray], np.ndarray]
-#: How a lower rate is made of the source's frames: every n-th kept, the n averaged, or
-#: every n-th kept and repeated n times at the source's rate.
-Thinning = Literal["drop", "average", "repeat"]
+#: How a lower rate is made of the source's frames: every n-th kept, the n averaged,
+#: every n-th kept and repeated n times at the source's rate, or a rate converter's
+#: frames (at each output frame's time the latest source frame, so 30 fps becomes 25 by
+#: dropping every sixth).
+Thinning = Literal["drop", "average", "repeat", "convert"]
 
 
 def _keep(frame: np.ndarray) -> np.ndarray:
@@ -85,7 +90,9 @@ def variants(seed: int) -> dict[str, tuple[Change, float | None, Thinning]]:
             "~15 fps, exposure": (_keep, 15.0, "average"),
             "~10 fps, exposure": (_keep, 10.0, "average"),
             "~15 fps content, repeated": (_keep, 15.0, "repeat"),
-            "~10 fps content, repeated": (_keep, 10.0, "repeat")}
+            "~10 fps content, repeated": (_keep, 10.0, "repeat"),
+            "25 fps, converted": (_keep, 25.0, "convert"),
+            "20 fps, converted": (_keep, 20.0, "convert")}
 
 
 def render(real: Path, out: Path, change: Change, target: float | None,
@@ -104,8 +111,11 @@ def render(real: Path, out: Path, change: Change, target: float | None,
     for row in body:
         cap = cv2.VideoCapture(str(real / row[0]))
         fps = cap.get(cv2.CAP_PROP_FPS)
-        every = 1 if target is None else _every(fps, target)
+        every = 1 if target is None or thinning == "convert" else _every(fps, target)
         shrink = 1 if thinning == "repeat" else every  # source frames per written frame
+        # A converter leaves a clip already at the target rate or slower as it is.
+        ratio = fps / target if thinning == "convert" and target and fps > target + 0.5 else 1.0
+        kept = 0  # output frames written by the converter
         name = Path(row[0]).stem + ".mp4"
         writer, index, group = None, 0, []
         held: np.ndarray | None = None
@@ -114,7 +124,12 @@ def render(real: Path, out: Path, change: Change, target: float | None,
             if not ok:
                 break
             index += 1
-            if thinning == "average":
+            if thinning == "convert":
+                if index - 1 != math.floor(kept * ratio):
+                    continue
+                kept += 1
+                frame = change(frame)
+            elif thinning == "average":
                 group.append(frame.astype(np.float32))
                 if len(group) < every:
                     continue
@@ -128,13 +143,17 @@ def render(real: Path, out: Path, change: Change, target: float | None,
                 held = frame = change(frame)
             if writer is None:
                 writer = cv2.VideoWriter(str(out / name), cv2.VideoWriter_fourcc(*"mp4v"),
-                                         fps / shrink, (frame.shape[1], frame.shape[0]))
+                                         fps / shrink / ratio,
+                                         (frame.shape[1], frame.shape[0]))
             writer.write(frame)
         cap.release()
         if writer is not None:
             writer.release()
         row = [name, *row[1:]]
-        if row[start]:
+        if row[start] and ratio != 1.0:  # the output frames whose source lies in the region
+            row[start] = str(math.ceil(int(row[start]) / ratio))
+            row[end] = str(math.ceil((int(row[end]) + 1) / ratio) - 1)
+        elif row[start]:
             row[start], row[end] = (str(int(row[start]) // shrink),
                                     str(int(row[end]) // shrink))
         labels.append(row)

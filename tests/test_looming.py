@@ -435,11 +435,14 @@ def test_forward_camera_at_half_the_frame_rate(video: str, contact: int | None,
 def test_the_pooled_retina_is_a_64_retina_fed_the_2x2_means() -> None:
     frames = looming_frames(n=40, contact=36)
     shipped = load_params(REPO / "afvnn_cli" / "configs" / "forward-camera.yaml")
-    assert shipped.retina_pool_below_fps == 20.0
+    assert shipped.retina_pool_below_fps == 28.0
     pooled = _run(AFVNNModel(shipped), frames, 15.0)
-    # By hand: the mean of each 2 x 2 pixels, into a model built at 64 x 64 without pooling.
+    # By hand: the mean of each 2 x 2 pixels, into a model built at 64 x 64 without pooling,
+    # whose growth floor is the table's per cell (a quarter of the cells, a quarter of the
+    # sum).
     means = [f.reshape(64, 2, 64, 2).mean(axis=(1, 3)) for f in frames]
-    small = replace(shipped, width=64, height=64, retina_pool_below_fps=0.0)
+    small = replace(shipped, width=64, height=64, retina_pool_below_fps=0.0,
+                    growth_floor=shipped.growth_floor / 4)
     by_hand = _run(AFVNNModel(small), means, 15.0)
     # The record says which retina ran, where it may pool; the rest is the 64 x 64 model's.
     assert np.all(pooled.pop("retina_pool") == 2) and "retina_pool" not in by_hand
@@ -447,9 +450,11 @@ def test_the_pooled_retina_is_a_64_retina_fed_the_2x2_means() -> None:
     for key in pooled:
         assert np.array_equal(pooled[key], by_hand[key]), key
     assert pooled["alarm"].any()  # the looming disc is still seen
-    # At 20 fps and above the retina is the full one: exactly the table without the option.
+    assert np.all(_run(AFVNNModel(shipped), frames, 25.0)["retina_pool"] == 2)  # PAL's rate
+    # At 28 fps and above (NTSC's 29.97) the retina is the full one: exactly the table
+    # without the option.
     full = replace(shipped, retina_pool_below_fps=0.0)
-    for fps in (20.0, 30.0):
+    for fps in (28.0, 29.97, 30.0):
         on, off = _run(AFVNNModel(shipped), frames, fps), _run(AFVNNModel(full), frames, fps)
         assert np.all(on.pop("retina_pool") == 1)
         assert on.keys() == off.keys()
@@ -457,6 +462,20 @@ def test_the_pooled_retina_is_a_64_retina_fed_the_2x2_means() -> None:
             assert np.array_equal(on[key], off[key]), (fps, key)
     assert not np.array_equal(pooled["medulla_sum"], _run(AFVNNModel(full), frames, 15.0)[
         "medulla_sum"])
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_an_object_entering_a_still_view_at_25_fps_is_no_approach(seed: int) -> None:
+    # forward-camera pools the retina at 25 fps. Its floor is per cell, so the sum's leap
+    # as the object sweeps in stays an onset (ttc_onset_gate); with the full retina's floor
+    # over a quarter of the cells the leap read 18-fold, under the gate's 20, and the
+    # entry alarmed on frames 11-15.
+    stream, regions = render("translation-near", size=(256, 256), frames=80, fps=25.0,
+                             seed=seed)
+    assert regions == []
+    table = run(np.stack(list(stream)), load_params("forward-camera"), fps=25.0).table
+    assert np.all(table["retina_pool"] == 2)
+    assert table["medulla_sum"].max() > 0.05 and not table["alarm"].any()
 
 
 def test_repeated_content_pools_the_retina_once_its_step_rate_is_known() -> None:

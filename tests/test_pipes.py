@@ -98,14 +98,14 @@ def test_detect_json_summary(clips: Path, tmp_path: Path) -> None:
 def _paced(folder: Path) -> dict[Path, dict[str, int]]:
     """Three videos of one approach and the retina forward-camera ends on for each.
 
-    forward-camera pools 2x2 pixels below 20 fps of the network's steps; table1 never.
+    forward-camera pools 2x2 pixels below 28 fps of the network's steps; table1 never.
     """
     folder.mkdir(exist_ok=True)
     rng = np.random.default_rng(0)
     frames = [np.clip(f + rng.normal(0, 3, f.shape), 0, 255).astype(np.uint8)
               for f in ground_approach_frames(40)]
     slow = write_video(folder / "slow.avi", frames, 12.5)
-    fast = write_video(folder / "fast.avi", frames, 25.0)
+    fast = write_video(folder / "fast.avi", frames, 30.0)
     # 15 fps content in a 30 fps file: the network steps at 15 fps once 8 gaps are seen.
     doubled = write_video(folder / "doubled.avi", [frames[i // 2] for i in range(80)], 30.0)
     return {slow: {"pixels": 2, "from_frame": 0}, fast: {"pixels": 1, "from_frame": 0},

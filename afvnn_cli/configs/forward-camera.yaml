@@ -19,7 +19,9 @@
 #   Run again on this file in round 17 (2026-12-24, the nine cue keys of the script): no
 #   fold's study beats it, so held out it scores as on all clips, 0.899: real 10/12 hit,
 #   0/12 alarmed; suite 28/28 hit (28 at least 3 frames early), 2/27 alarmed. The fit on all
-#   clips found 0.924 there, which no fold confirms; it is not shipped.
+#   clips found 0.924 there, which no fold confirms; it is not shipped. Once more after the
+#   retina change below (pooled below 28 fps, floor per cell): no study beats this file,
+#   held out 0.924: real 11/12 hit, 0/12 alarmed; suite 28/28 (28), 2/27.
 #   These values were chosen while studying the same clips; the research estimate with only
 #   three values chosen per fold is 10.0/12 hit at 1.2/12 alarmed.
 #   Paper default: real 5/12 hit, 2/12 alarmed. LGMD tuned the same way, held out: 0.164,
@@ -50,13 +52,17 @@
 #   warned 5-10 frames before contact on 11 of 12 clips of the unseen seeds 4-9 (at contact
 #   without); no negative alarmed more in the suites, the 39 entering objects or the
 #   perturbed real clips.
-#   retina_pool_below_fps (round 8, by reasoning, one value tried): the correlators are tuned
-#   in cells per frame, so below 20 fps each photoreceptor pools 2x2 pixels (a 64x64 retina)
-#   and an image crosses as few cells per frame as at 30 fps. It changes nothing at 20 fps and
-#   more, so none of the figures above; on the real clips at ~15 fps (frames averaged, as a
-#   slow camera's shutter blurs) 10/12 (8) hit at 2/12 alarmed, against 4/12 (4) at 3/12
-#   (docs/evaluation.md, "Slow video"). Small objects are warned later there: at 15 fps a
-#   small disc 2-3 frames before contact instead of 6-7.
+#   retina_pool_below_fps (round 8 at 20; round 17 at 28, by reasoning and measured): the
+#   correlators are tuned in cells per frame, so below 28 fps each photoreceptor pools 2x2
+#   pixels (a 64x64 retina) and an image crosses about as few cells per frame as at 30 fps.
+#   It changes nothing at 28 fps and more (NTSC's 29.97 included), so none of the figures
+#   above. On the real clips at ~15 fps (frames averaged, as a slow camera's shutter
+#   blurs) 10/12 (8) hit at 2/12 alarmed, against 4/12 (4) at 3/12 with the full retina;
+#   converted to 25 fps (every sixth frame dropped) 10/12 (8) at 0/12, against 4/12 (3) at
+#   2/12; to 20 fps 11/12 (9) at 3/12, against 5/12 (4) at 2/12 (docs/evaluation.md,
+#   "Slow video"). The pooled model's growth floor is the table's per cell (a quarter),
+#   round 17. Small objects over a still view are warned later: at 25 fps a small disc
+#   2 frames before contact instead of 5; at 15 fps twice its size 3 instead of 6-7.
 #   retina_pool_rate: steps (round 9): the same rule on the rate the network steps at, not
 #   the file's. Web footage is often 15 fps content in a 30 fps file, each frame repeated;
 #   repeat_threshold skips the repeats, so the network steps at 15 fps though the file says
@@ -125,8 +131,8 @@ alarm_rule: time-to-contact
 medulla_response: rectified   # |m|: edges of either sign of Eq. (5)'s sum; grows as TTC^-3.5
 network_rate: reference       # the network steps at reference_fps (30): 60 fps video reads as 30
 repeat_threshold: 0.2         # a repeated frame (15 fps content in a 30 fps file) is skipped
-retina_pool_below_fps: 20     # below 20 fps each photoreceptor pools 2x2 pixels (a 64x64 retina)
-retina_pool_rate: steps       # ... 20 fps of the network's steps, repeated frames not counted
+retina_pool_below_fps: 28     # below 28 fps each photoreceptor pools 2x2 pixels (a 64x64 retina)
+retina_pool_rate: steps       # ... 28 fps of the network's steps, repeated frames not counted
 ttc_threshold: 0.8        # s: alarm while the estimated time to contact is at most this
 ttc_exponent: 3.5         # sum M ~ (time to contact)^-3.5 on constant-speed approaches
 growth_window: 0.3        # s: span of the least-squares slope of ln(sum M + floor)
