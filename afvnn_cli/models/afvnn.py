@@ -128,8 +128,8 @@ class AFVNNModel:
         # noise; a pooled retina's sum of M runs over 1/pool^2 of them, and the unscaled
         # floor would sit above its noise and flatten its rises (an onset's leap among
         # them). ttc_min_level stays a sum: the guard against noise is no looser pooled.
-        self._floor_cells = 1.0 / self.pool ** 2
-        self.growth = GrowthRate(span, fps, P.growth_floor * self._floor_cells, self.batch)
+        self._floor = P.growth_floor / self.pool ** 2
+        self.growth = GrowthRate(span, fps, self._floor, self.batch)
         # The brightness steps of the frames the growth slope spans (ttc_flicker_gate), and
         # the changes of their coarse layout (ttc_cut_gate).
         self.flicker = ViewChange(shared_change, 4, span, self.batch)
@@ -148,8 +148,7 @@ class AFVNNModel:
         # The floor and level are the whole view's; an 8x8-cell block holds 64 of its cells.
         share = 64 / (R * S)
         return BlockLooming(
-            span=span, fps=fps, floor=P.growth_floor * self._floor_cells * share,
-            level=P.ttc_min_level * share,
+            span=span, fps=fps, floor=self._floor * share, level=P.ttc_min_level * share,
             threshold=P.ttc_local_threshold, exponent=P.ttc_exponent,
             gate=P.ttc_local_expansion_gate, radius=P.ttc_local_radius,
             expansion_frames=window_frames(P.ttc_expansion_window, fps),
