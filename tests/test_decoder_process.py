@@ -202,6 +202,7 @@ def test_run_models_decodes_small_frames_in_a_child(tmp_path: Path,
     clip = _clip(tmp_path, 150, (128, 128))
     children: list[int] = []
     here_too: list[Counting] = []
+    parent = os.getpid()
 
     class Recording(Counting):
         def __init__(self, *args: object, **kwargs: object) -> None:
@@ -209,10 +210,12 @@ def test_run_models_decodes_small_frames_in_a_child(tmp_path: Path,
             here_too.append(self)
 
         def frames(self, images: Iterable[np.ndarray]) -> Generator[Frame, None, None]:
-            # Slower than any child: on a loaded machine the parent could otherwise
-            # decode all 150 frames before the forked child has started.
+            # Slow here, not in the forked child (which opens a Recording too): had both
+            # slept, the child would be ahead only by the models' time a frame, a race
+            # the parent won on a loaded machine, decoding all 150 frames itself.
             for frame in super().frames(images):
-                time.sleep(0.02)
+                if os.getpid() == parent:
+                    time.sleep(0.02)
                 yield frame
 
     class Spy(AFVNNModel):
