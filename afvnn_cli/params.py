@@ -185,6 +185,12 @@ class Params(ParamTable):
         "must be at least this far from the medulla's edges, a fraction of its side (an "
         "object entering the view is at its edge; so is an approach off to the side); 0 "
         "switches the gate off", lo=0, hi=0.5, hi_open=True)
+    ttc_leaving_gate: float = _p(
+        0.0, "alarm_rule 'time-to-contact': no alarm while the centre of the medulla's "
+        "activity lies within this fraction of the side from an edge of the medulla's view "
+        "and moves toward that edge fast enough to leave before the time to contact read "
+        "(an object passing by leaves the view before it would arrive; one on a collision "
+        "course keeps its bearing); 0 switches the gate off", lo=0, hi=0.5, hi_open=True)
     ttc_flicker_gate: float = _p(
         0.0, "alarm_rule 'time-to-contact': no alarm while the growth window holds a frame "
         "that brightened or darkened every region of the view (a 4x4 grid) by more than this "

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import replace
 from pathlib import Path
 
@@ -14,6 +15,7 @@ from afvnn_cli.avcdm.direction import block_centres, local_expansion
 from afvnn_cli.avcdm.looming import (
     NO_CONTACT,
     GrowthRate,
+    LeavingView,
     Persistence,
     slope_span,
     time_to_contact,
@@ -204,6 +206,59 @@ def test_the_border_gate_refuses_an_object_entering_the_view() -> None:
     assert len(first) and first[0] <= 36 - 3
 
 
+def _gray_128(stream: Iterable[np.ndarray]) -> list[np.ndarray]:
+    """Frames resized to the retina's 128 x 128 by area, as the pipeline resizes them."""
+    return [cv2.resize(f, (128, 128), interpolation=cv2.INTER_AREA) for f in stream]
+
+
+def test_the_leaving_gate_silences_a_near_miss_that_passes_wide() -> None:
+    # A disc passing 10 radii beside the lens: its image drifts outward ever faster, and
+    # the correlators read the rising speed as growth (frames ~48-53) just before the
+    # image leaves the medulla's view (docs/model.md, round 18).
+    shipped = load_params("forward-camera")
+    stream, _ = render("ttc-near-miss", size=(320, 240), frames=90, fps=30.0, seed=1,
+                       offset=10.0)
+    miss = _gray_128(stream)
+    ungated = _run(AFVNNModel(replace(shipped, ttc_leaving_gate=0.0)), miss, 30.0)
+    assert ungated["alarm"].any()
+    gated = _run(AFVNNModel(replace(shipped, ttc_leaving_gate=0.15)), miss, 30.0)
+    assert not gated["alarm"].any()
+    leaving = gated["time_to_leave"][ungated["alarm"] > 0]
+    assert (leaving < gated["time_to_contact"][ungated["alarm"] > 0]).any()
+
+
+def test_the_leaving_gate_keeps_an_off_centre_approach() -> None:
+    # On a collision course the image grows about a point that stays put, off centre or not.
+    shipped = load_params("forward-camera")
+    stream, regions = render("ttc-looming", size=(320, 240), frames=90, fps=30.0, seed=1,
+                             cx=0.25, cy=0.35)
+    approach = _gray_128(stream)
+    contact = regions[0][1]
+    ungated = _run(AFVNNModel(replace(shipped, ttc_leaving_gate=0.0)), approach, 30.0)
+    gated = _run(AFVNNModel(replace(shipped, ttc_leaving_gate=0.15)), approach, 30.0)
+    assert np.array_equal(gated["alarm"], ungated["alarm"])
+    first = np.flatnonzero(gated["alarm"])
+    assert len(first) and first[0] <= contact - 3
+
+
+def test_leaving_view_needs_a_centre_moving_out_near_an_edge() -> None:
+    leaving = LeavingView(span=3, fps=10.0, margin=0.15, batch=3)
+    M = np.zeros((3, 10, 10))
+    times = []
+    for frame, col in enumerate((9, 9, 8, 7)):
+        M[:] = 0.0
+        M[0, 5, col] = 1.0  # at the right edge, moving in
+        M[1, 5, 9] = 1.0  # held at the edge
+        M[2, 5, 2 + frame] = 1.0  # moving out fast, but in the middle
+        times.append(leaving.step(M))
+    assert np.isinf(np.array(times)).all()
+    M[:] = 0.0
+    M[0, 5, 6] = 1.0  # further in
+    M[1:, 5, 9] = 1.0  # both at the right edge; only stream 2 came fast from inside
+    t = leaving.step(M)
+    assert np.isinf(t[:2]).all() and 0 < t[2] < 0.2
+
+
 def test_the_flicker_gate_refuses_a_brightness_step() -> None:
     # A still texture whose brightness steps every 10 frames: sum M jumps at each step,
     # and the log slope across the jump reads as an approach (here on frames 12-14).
@@ -246,12 +301,16 @@ def test_the_onset_gate_refuses_an_object_entering_the_view(tmp_path: Path) -> N
     write_video(path, stream, 30.0, (256, 256))
     shipped = load_params("forward-camera")
     assert shipped.ttc_onset_gate == 20.0
-    ungated = replace(shipped, ttc_onset_gate=0.0)
+    # The entry's activity leaps to the edge, which the leaving gate refuses as well:
+    # this is the onset gate alone.
+    alone = replace(shipped, ttc_leaving_gate=0.0)
+    ungated = replace(alone, ttc_onset_gate=0.0)
     assert np.flatnonzero(detect(path, ungated)["alarm"]).tolist() == [12, 13, 14, 15, 16, 17]
+    assert not detect(path, alone)["alarm"].any()
     assert not detect(path, shipped)["alarm"].any()
     # An approach's sum grows smoothly: the same alarms, gate or not.
     loom = looming_frames(n=40, contact=36)
-    with_gate = _run(AFVNNModel(shipped), loom, 25.0)["alarm"]
+    with_gate = _run(AFVNNModel(alone), loom, 25.0)["alarm"]
     assert np.array_equal(with_gate, _run(AFVNNModel(ungated), loom, 25.0)["alarm"])
     assert np.flatnonzero(with_gate)[0] <= 36 - 3
 

@@ -88,6 +88,40 @@ def border_margin(X: np.ndarray, centres: np.ndarray, shape: tuple[int, int]) ->
     return np.where(total > 0, margin, 0.0)
 
 
+def medulla_centre(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Centre of the medulla's activity, ``max(M, 0)``-weighted, from the grid's middle (ours).
+
+    Finer than :func:`activity_centre`, which weighs 25 blocks: a small object's image
+    moves a fraction of a block a frame.
+
+    Parameters
+    ----------
+    M
+        Medulla output of Eq. (6), shape ``(B, R, S)``.
+
+    Returns
+    -------
+    c, total
+        ``c`` ``(row, col)`` as fractions of the grid's height and width from its middle,
+        in ``[-0.5, 0.5]``, shape ``(B, 2)`` (0 where no cell is active), and
+        ``sum max(M, 0)``, shape ``(B,)``.
+
+    Examples
+    --------
+    >>> M = np.zeros((1, 4, 4)); M[0, 0, 3] = 1.0  # the top-right cell
+    >>> medulla_centre(M)[0].tolist()
+    [[-0.375, 0.375]]
+    """
+    w = np.maximum(M, 0.0).astype(np.float64)
+    R, S = w.shape[-2:]
+    total = w.sum(axis=(-2, -1))
+    safe = np.where(total > 0, total, 1.0)
+    rows = (np.arange(R) + 0.5) / R - 0.5
+    cols = (np.arange(S) + 0.5) / S - 0.5
+    c = np.stack([w.sum(axis=-1) @ rows, w.sum(axis=-2) @ cols], axis=-1) / safe[:, None]
+    return c, total
+
+
 def expansion_index(X: np.ndarray, centres: np.ndarray) -> np.ndarray:
     """How much the block directions point away from the centre of activity (ours).
 

@@ -20,7 +20,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from afvnn_cli.avcdm.direction import block_sums, local_expansion
+from afvnn_cli.avcdm.direction import block_sums, local_expansion, medulla_centre
 from afvnn_cli.core.retina import region_means
 
 
@@ -32,6 +32,18 @@ def window_frames(seconds: float, fps: float, least: int = 1) -> int:
 def slope_span(seconds: float, fps: float) -> int:
     """Frame instants a slope over ``seconds`` spans: its frames plus one, at least 2."""
     return max(2, round(seconds * fps) + 1)
+
+
+def slope_weights(span: int, fps: float) -> np.ndarray:
+    """Weights of a least-squares slope per second over ``span`` values, oldest first.
+
+    Examples
+    --------
+    >>> float(slope_weights(3, 10.0) @ np.array([0.0, 1.0, 2.0]))
+    10.0
+    """
+    t = np.arange(span, dtype=np.float64) - (span - 1) / 2
+    return t / (t @ t) * fps
 
 
 class GrowthRate:
@@ -51,9 +63,7 @@ class GrowthRate:
     def __init__(self, span: int, fps: float, floor: float, batch: int = 1):
         if span < 2:
             raise ValueError(f"the growth slope needs at least 2 frames, got {span}")
-        t = np.arange(span, dtype=np.float64) - (span - 1) / 2
-        # Oldest first in the ring's logical order; the weights of an LS slope.
-        self._weights = t / (t @ t) * fps
+        self._weights = slope_weights(span, fps)
         self._logs = np.zeros((span, batch))
         # A subnormal floor scaled to a block's share underflows to 0, and log(0) is -inf.
         self._floor = max(floor, np.finfo(np.float64).tiny)
@@ -77,6 +87,56 @@ class GrowthRate:
         if seen < 2:
             return np.zeros(self._logs.shape[1])
         return np.diff(self._logs[-seen:], axis=0).max(axis=0)
+
+
+class LeavingView:
+    """How soon the medulla's activity leaves its view, where it is about to (ours).
+
+    An object on a collision course keeps its bearing: its image grows about a point
+    that stays put. One passing by drifts outward ever faster, and the correlators'
+    steep speed tuning reads that rising image speed as growth (a sum M that grows
+    about as fast as an approach's, docs/model.md). Where the centre of activity
+    (:func:`~afvnn_cli.avcdm.direction.medulla_centre`) lies within ``margin`` of the
+    side from an edge and its least-squares velocity over ``span`` frames carries it
+    toward that edge, the time it takes to reach the edge at that velocity; elsewhere
+    infinite. A frame with no activity at all (the network's priming steps) keeps the
+    last centre; sensor noise is activity, centred in the middle of the view.
+
+    Examples
+    --------
+    >>> leaving = LeavingView(span=2, fps=10.0, margin=0.15)
+    >>> M = np.zeros((1, 10, 10))
+    >>> times = []
+    >>> for col in (7, 8, 9):  # the activity steps a tenth of the side outward a frame
+    ...     M[:] = 0; M[0, 5, col] = 1.0
+    ...     times.append(round(float(leaving.step(M)[0]), 3))
+    >>> times  # the centre 0.25, 0.35, 0.45 of the side out, at 1 side a second
+    [inf, inf, 0.05]
+    """
+
+    def __init__(self, span: int, fps: float, margin: float, batch: int = 1):
+        self.margin = margin
+        self._weights = slope_weights(span, fps)
+        self._centres = np.zeros((span, batch, 2))
+        self._seen = 0
+
+    def step(self, M: np.ndarray) -> np.ndarray:
+        """Feed the medulla output ``(B, R, S)``; seconds to leave the view, ``(B,)``."""
+        c, total = medulla_centre(M)
+        last = self._centres[-1].copy()
+        self._centres[:-1] = self._centres[1:]
+        self._centres[-1] = np.where((total > 0)[:, None], c, last)
+        self._seen += 1
+        now = self._centres[-1]
+        if self._seen < len(self._centres):
+            return np.full(len(now), np.inf)
+        velocity = np.einsum("t,tbk->bk", self._weights, self._centres)
+        room = 0.5 - np.abs(now)
+        outward = np.sign(now) * velocity > 0
+        # Outward means a velocity that is not 0, so the quotient is taken only there.
+        seconds = np.where(outward & (room < self.margin),
+                           room / np.where(outward, np.abs(velocity), 1.0), np.inf)
+        return seconds.min(axis=-1)
 
 
 #: The time to contact reported where the sum does not grow, seconds: "not approaching",
@@ -235,8 +295,8 @@ class BlockLooming:
         self.persistence = Persistence(persist_frames, batch, persist_steps, persist_share, fps)
 
     def step(self, M: np.ndarray, m2: np.ndarray, primed: bool, allowed: np.ndarray,
-             stepped: bool = True, start: np.ndarray | None = None
-             ) -> tuple[np.ndarray, np.ndarray]:
+             stepped: bool = True, start: np.ndarray | None = None,
+             leave: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Feed one network output per stream.
 
         Parameters
@@ -252,6 +312,9 @@ class BlockLooming:
             Whether the network stepped on this frame (else ``M`` and ``m2`` are held).
         start
             ``(B,)``: where the cue may begin to hold on this frame (:class:`Persistence`).
+        leave
+            ``(B,)``: seconds until the activity leaves the view (:class:`LeavingView`);
+            a block's time to contact must be no longer. None: no such limit.
 
         Returns
         -------
@@ -267,5 +330,7 @@ class BlockLooming:
         ttc = np.where((sums >= self.level) & outward, time_to_contact(g, self.exponent),
                        NO_CONTACT)
         least = ttc.min(axis=1)
-        alarm = self.persistence.step((least <= self.threshold) & allowed, stepped, start, least)
+        arrives = least <= self.threshold if leave is None else least <= np.minimum(
+            self.threshold, leave)
+        alarm = self.persistence.step(arrives & allowed, stepped, start, least)
         return alarm, least

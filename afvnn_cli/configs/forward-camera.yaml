@@ -22,6 +22,10 @@
 #   clips found 0.924 there, which no fold confirms; it is not shipped. Once more after the
 #   retina change below (pooled below 28 fps, floor per cell): no study beats this file,
 #   held out 0.924: real 11/12 hit, 0/12 alarmed; suite 28/28 (28), 2/27.
+#   With ttc_leaving_gate (round 18) every study's fit on all clips keeps this file (0.924),
+#   but one fold's search overfits on two of three fold seeds: held out 0.823, 0.849, 0.924
+#   (real 8/12, 10/12, 11/12 hit; 1/12, 0/12, 0/12 alarmed), against 0.924 on all three
+#   without the gate (docs/evaluation.md).
 #   These values were chosen while studying the same clips; the research estimate with only
 #   three values chosen per fold is 10.0/12 hit at 1.2/12 alarmed.
 #   Paper default: real 5/12 hit, 2/12 alarmed. LGMD tuned the same way, held out: 0.164,
@@ -126,6 +130,17 @@
 #   seeds 4-13 at 60 fps, 3/10 -> 7/10 >= 3 frames early, its still twin 0/20; no negative
 #   alarmed more on any clip set measured. At 0.15 one-frame alarms appear outside the
 #   labels, at 0.1 2/12 real negatives alarm (docs/model.md).
+#   ttc_leaving_gate: 0.15 (round 18, by reasoning; 0.1-0.2 replayed alike): an image must
+#   arrive before it leaves the view. An object passing by drifts outward ever faster, and
+#   the correlators' speed tuning reads its rising image speed as growth: near misses 3-15
+#   radii beside the lens all alarmed (benchmarks/near_misses.sh), LGMD's only up to 6. No
+#   alarm while the medulla's centre of activity lies within 0.15 of the side from an edge
+#   and moves to it sooner than the time to contact read. From 10 radii up the near misses
+#   are silent (8 radii: 1/6, 5-6: 8/12, 3-4: 12/12 with fewer frames); the suite's near
+#   miss (3 radii) keeps its earlier alarms. Every alarm before contact the same on the real
+#   clips as shared and 14 versions (a negative fewer in three; ccd_000007 loses a false
+#   alarm 11 frames before its region), suites seeds 1-9 (seed 5's translation-near silenced),
+#   the independent and sensitivity clips, the streets, 20 and 25 fps suites.
 # Expect the cross-validated figure on footage of your own, not the training one.
 alarm_rule: time-to-contact
 medulla_response: rectified   # |m|: edges of either sign of Eq. (5)'s sum; grows as TTC^-3.5
@@ -142,6 +157,7 @@ ttc_expansion_gate: 0.0   # the block directions must point outward on balance
 ttc_expansion_window: 0.1 # s: ... on balance over the last 0.1 s, not in one frame
 ttc_flicker_gate: 0.15    # no alarm across a step of every region's brightness (a flicker)
 ttc_onset_gate: 20        # no alarm across a 20-fold rise of sum M in one step (an onset)
+ttc_leaving_gate: 0.15    # no alarm on an image about to leave the view before contact
 ttc_cut_gate: 0.4         # no approach begins across a cut to another shot
 ttc_persist: 0.1          # s the cue must hold
 ttc_persist_steps: 2      # ... over 2 network steps: a frame the clock holds repeats one

@@ -14,8 +14,10 @@ from afvnn_cli.avcdm.direction import (
     expansion_index,
 )
 from afvnn_cli.avcdm.looming import (
+    NO_CONTACT,
     BlockLooming,
     GrowthRate,
+    LeavingView,
     Persistence,
     RecentValues,
     ViewChange,
@@ -65,6 +67,8 @@ class AFVNNModel:
     looming_columns = ("growth_rate", "time_to_contact", "expansion_index")
     #: ... and of its block cue (ttc_local_threshold > 0).
     block_columns = ("block_time_to_contact",)
+    #: ... and of its leaving gate (ttc_leaving_gate > 0), seconds (1000: not leaving).
+    leaving_columns = ("time_to_leave",)
     #: Pixels per photoreceptor side (1 or 2), when the retina may pool (retina_pool_below_fps).
     pool_columns = ("retina_pool",)
 
@@ -80,6 +84,8 @@ class AFVNNModel:
             self.debug_columns = (*type(self).debug_columns, *self.looming_columns)
             if self.params.ttc_local_threshold > 0:
                 self.debug_columns = (*self.debug_columns, *self.block_columns)
+            if self.params.ttc_leaving_gate > 0:
+                self.debug_columns = (*self.debug_columns, *self.leaving_columns)
         if self.params.retina_pool_below_fps > 0:
             self.debug_columns = (*self.debug_columns, *self.pool_columns)
         self.reset()
@@ -134,6 +140,8 @@ class AFVNNModel:
         # the changes of their coarse layout (ttc_cut_gate).
         self.flicker = ViewChange(shared_change, 4, span, self.batch)
         self.cuts = ViewChange(layout_change, LAYOUT_GRID, span, self.batch)
+        self.leaving = (LeavingView(span, fps, P.ttc_leaving_gate, self.batch)
+                        if P.ttc_leaving_gate > 0 else None)
         self.recent_expansion = RecentValues(window_frames(P.ttc_expansion_window, fps),
                                              self.batch)
         self.persistence = Persistence(window_frames(P.ttc_persist, fps), self.batch,
@@ -238,6 +246,10 @@ class AFVNNModel:
         ttc = time_to_contact(g, P.ttc_exponent)
         i_t = ((ttc <= P.ttc_threshold) & (out.medulla_sum >= P.ttc_min_level)
                & (self._expansion(expansion) > P.ttc_expansion_gate))
+        # An image must arrive before it leaves the view (ttc_leaving_gate).
+        leave = self.leaving.step(out.medulla) if self.leaving is not None else None
+        if leave is not None:
+            i_t &= ttc <= leave
         if P.ttc_border_gate > 0:
             i_t &= border_margin(self.direction.potentials, centres,
                                  out.m2.shape[-2:]) >= P.ttc_border_gate
@@ -252,8 +264,10 @@ class AFVNNModel:
         records = {"growth_rate": g, "time_to_contact": ttc, "expansion_index": expansion}
         if self.blocks is not None:
             block_alarm, records["block_time_to_contact"] = self.blocks.step(
-                out.medulla, out.m2, primed, steady, stepped, unbroken)
+                out.medulla, out.m2, primed, steady, stepped, unbroken, leave)
             alarm = alarm | block_alarm
+        if leave is not None:
+            records["time_to_leave"] = np.minimum(leave, NO_CONTACT)
         return alarm, records
 
     def _expansion(self, expansion: np.ndarray) -> np.ndarray:
