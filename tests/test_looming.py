@@ -206,7 +206,7 @@ def test_the_border_gate_refuses_an_object_entering_the_view() -> None:
     assert len(first) and first[0] <= 36 - 3
 
 
-def _gray_128(stream: Iterable[np.ndarray]) -> list[np.ndarray]:
+def _at_retina_size(stream: Iterable[np.ndarray]) -> list[np.ndarray]:
     """Frames resized to the retina's 128 x 128 by area, as the pipeline resizes them."""
     return [cv2.resize(f, (128, 128), interpolation=cv2.INTER_AREA) for f in stream]
 
@@ -218,7 +218,7 @@ def test_the_leaving_gate_silences_a_near_miss_that_passes_wide() -> None:
     shipped = load_params("forward-camera")
     stream, _ = render("ttc-near-miss", size=(320, 240), frames=90, fps=30.0, seed=1,
                        offset=10.0)
-    miss = _gray_128(stream)
+    miss = _at_retina_size(stream)
     ungated = _run(AFVNNModel(replace(shipped, ttc_leaving_gate=0.0)), miss, 30.0)
     assert ungated["alarm"].any()
     gated = _run(AFVNNModel(replace(shipped, ttc_leaving_gate=0.15)), miss, 30.0)
@@ -232,7 +232,7 @@ def test_the_leaving_gate_keeps_an_off_centre_approach() -> None:
     shipped = load_params("forward-camera")
     stream, regions = render("ttc-looming", size=(320, 240), frames=90, fps=30.0, seed=1,
                              cx=0.25, cy=0.35)
-    approach = _gray_128(stream)
+    approach = _at_retina_size(stream)
     contact = regions[0][1]
     ungated = _run(AFVNNModel(replace(shipped, ttc_leaving_gate=0.0)), approach, 30.0)
     gated = _run(AFVNNModel(replace(shipped, ttc_leaving_gate=0.15)), approach, 30.0)
@@ -377,7 +377,7 @@ def test_the_expansion_window_carries_the_gate_over_a_one_step_dip() -> None:
     # contact and resets the persistence, so the cue alarms only after contact. The
     # index averaged over 0.1 s stays positive, and the alarm comes 5 frames early.
     stream, regions = render("ttc-ground", size=(320, 240), frames=180, fps=60.0, seed=3)
-    frames = [cv2.resize(f, (128, 128), interpolation=cv2.INTER_AREA) for f in stream]
+    frames = _at_retina_size(stream)
     (start, contact), = regions
     # The whole view's cue alone: the block cue has an expansion gate of its own. And the
     # whole 0.1 s of persistence: ttc_persist_share would shorten the wait after the reset.

@@ -46,6 +46,38 @@ def slope_weights(span: int, fps: float) -> np.ndarray:
     return t / (t @ t) * fps
 
 
+class Slope:
+    """The least-squares slope per second of the last ``span`` values fed, per element.
+
+    ``values`` holds them oldest first, zeros in place of those not yet fed (so the first
+    slopes rise from 0); ``seen`` counts them.
+
+    Examples
+    --------
+    >>> slope = Slope(span=3, fps=10.0, shape=(1,))
+    >>> [float(slope.step(np.array([v]))[0]) for v in (1.0, 2.0, 3.0)]
+    [5.0, 10.0, 10.0]
+    """
+
+    def __init__(self, span: int, fps: float, shape: tuple[int, ...]):
+        self._weights = slope_weights(span, fps)
+        self.values = np.zeros((span, *shape))
+        self.seen = 0
+
+    @property
+    def full(self) -> bool:
+        """Whether ``span`` values have come, so the slope spans only values fed."""
+        return self.seen >= len(self.values)
+
+    def step(self, value: np.ndarray) -> np.ndarray:
+        """Feed one value per element; the slope over the window, per element."""
+        self.values[:-1] = self.values[1:]  # oldest first, shifted in place
+        self.values[-1] = value
+        self.seen += 1
+        span = len(self.values)
+        return (self._weights @ self.values.reshape(span, -1)).reshape(self.values.shape[1:])
+
+
 class GrowthRate:
     """``g = d ln(max(sum M, 0) + floor) / dt``: least-squares slope over the last frames.
 
@@ -63,30 +95,25 @@ class GrowthRate:
     def __init__(self, span: int, fps: float, floor: float, batch: int = 1):
         if span < 2:
             raise ValueError(f"the growth slope needs at least 2 frames, got {span}")
-        self._weights = slope_weights(span, fps)
-        self._logs = np.zeros((span, batch))
+        self._slope = Slope(span, fps, (batch,))
         # A subnormal floor scaled to a block's share underflows to 0, and log(0) is -inf.
         self._floor = max(floor, np.finfo(np.float64).tiny)
-        self._seen = 0
 
     def step(self, medulla_sum: np.ndarray) -> np.ndarray:
         """Feed ``sum M`` per stream, shape ``(B,)``; returns ``g`` in 1/s, shape ``(B,)``."""
-        self._logs[:-1] = self._logs[1:]  # oldest first, shifted in place
-        self._logs[-1] = np.log(np.maximum(medulla_sum, 0.0) + self._floor)
-        self._seen += 1
-        if self._seen < len(self._logs):
-            return np.zeros(self._logs.shape[1])
-        return self._weights @ self._logs
+        g = self._slope.step(np.log(np.maximum(medulla_sum, 0.0) + self._floor))
+        return g if self._slope.full else np.zeros_like(g)
 
     def largest_step(self) -> np.ndarray:
         """The largest rise of the log from one frame to the next in the window, ``(B,)``.
 
         0 until two frames have been seen.
         """
-        seen = min(self._seen, len(self._logs))
+        logs = self._slope.values
+        seen = min(self._slope.seen, len(logs))
         if seen < 2:
-            return np.zeros(self._logs.shape[1])
-        return np.diff(self._logs[-seen:], axis=0).max(axis=0)
+            return np.zeros(logs.shape[1])
+        return np.diff(logs[-seen:], axis=0).max(axis=0)
 
 
 class LeavingView:
@@ -116,21 +143,15 @@ class LeavingView:
 
     def __init__(self, span: int, fps: float, margin: float, batch: int = 1):
         self.margin = margin
-        self._weights = slope_weights(span, fps)
-        self._centres = np.zeros((span, batch, 2))
-        self._seen = 0
+        self._centres = Slope(span, fps, (batch, 2))
 
     def step(self, M: np.ndarray) -> np.ndarray:
         """Feed the medulla output ``(B, R, S)``; seconds to leave the view, ``(B,)``."""
         c, total = medulla_centre(M)
-        last = self._centres[-1].copy()
-        self._centres[:-1] = self._centres[1:]
-        self._centres[-1] = np.where((total > 0)[:, None], c, last)
-        self._seen += 1
-        now = self._centres[-1]
-        if self._seen < len(self._centres):
+        now = np.where((total > 0)[:, None], c, self._centres.values[-1])
+        velocity = self._centres.step(now)
+        if not self._centres.full:
             return np.full(len(now), np.inf)
-        velocity = np.einsum("t,tbk->bk", self._weights, self._centres)
         room = 0.5 - np.abs(now)
         outward = np.sign(now) * velocity > 0
         # Outward means a velocity that is not 0, so the quotient is taken only there.
