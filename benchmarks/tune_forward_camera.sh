@@ -5,12 +5,12 @@
 #   benchmarks/tune_forward_camera.sh [OUTDIR]        (default /tmp/afvnn-tune)
 #
 # Environment: AFVNN_REAL_CLIPS (default ../shared/data/real-clips beside the repository),
-# TRIALS (40), JOBS (2), SEEDS (default 1: the fold and sampler seeds, one pair of studies
-# each; with several, each seed's files go to OUTDIR/seedS/ and the held-out scores are
-# listed at the end, since one 40-trial study's held-out figure moves with the sampler's
-# path, docs/evaluation.md). About 6 min a seed on 2 idle cores (1.8-2.3 s a trial for
-# AFVNN, 0.2 s for LGMD, on the 24 real clips plus the 55-clip suite; 2026-12-24). The real
-# clips are read in place, never copied.
+# TRIALS (40), JOBS (2), SEED (1: the fold and sampler seeds), REPEATS (1: with R, each
+# model's cross-validation runs R times, repeat r on the folds of seed + r - 1, and the
+# held-out score is their mean, since one 40-trial cross-validation's figure moves with
+# its split and the sampler's path, docs/evaluation.md). About 6 min on 2 idle cores with
+# REPEATS=1, 15 with 3 (1.8-2.3 s a trial for AFVNN, 0.2 s for LGMD, on the 24 real clips
+# plus the 55-clip suite; 2026-12-24). The real clips are read in place, never copied.
 set -euo pipefail
 
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -18,7 +18,8 @@ out=${1:-/tmp/afvnn-tune}
 clips=${AFVNN_REAL_CLIPS:-$here/../shared/data/real-clips}
 trials=${TRIALS:-40}
 jobs=${JOBS:-2}
-read -r -a seeds <<< "${SEEDS:-1}"
+seed=${SEED:-1}
+repeats=${REPEATS:-1}
 mkdir -p "$out"
 
 # A fresh suite each time: 'afvnn synth' merges into an existing labels.csv.
@@ -39,26 +40,13 @@ ttc_local_expansion_gate: [0.3, 0.9]
 ttc_local_radius: [3.0, 10.0]
 YAML
 
-for seed in "${seeds[@]}"; do
-  dir=$out
-  [ ${#seeds[@]} -gt 1 ] && dir=$out/seed$seed && mkdir -p "$dir"
-  # Same clips and seed, so the same folds for both models.
-  common=(--trials "$trials" --folds 3 --seed "$seed" --jobs "$jobs" --cache "$out/frames")
-  afvnn tune "$clips" "$out/suite-all" --model afvnn --params forward-camera \
-      --space "$out/space-forward-camera.yaml" --keep-tuned "${common[@]}" \
-      --out "$dir/forward-camera.yaml" --report "$dir/forward-camera.md" \
-      --json "$dir/forward-camera.json"
-  afvnn tune "$clips" "$out/suite-all" --model lgmd "${common[@]}" \
-      --out "$dir/lgmd.yaml" --report "$dir/lgmd.md" --json "$dir/lgmd.json"
-  echo "reports: $dir/forward-camera.md $dir/lgmd.md"
-done
-if [ ${#seeds[@]} -gt 1 ]; then
-  echo "held out (pooled), per seed:"
-  for seed in "${seeds[@]}"; do
-    for model in forward-camera lgmd; do
-      score=$(python -c 'import json, sys; print(round(json.load(open(sys.argv[1]))["scores"]["cross_validated"], 3))' \
-        "$out/seed$seed/$model.json")
-      echo "  seed $seed $model: $score"
-    done
-  done
-fi
+# Same clips and seed, so the same folds for both models.
+common=(--trials "$trials" --folds 3 --repeats "$repeats" --seed "$seed" --jobs "$jobs"
+        --cache "$out/frames")
+afvnn tune "$clips" "$out/suite-all" --model afvnn --params forward-camera \
+    --space "$out/space-forward-camera.yaml" --keep-tuned "${common[@]}" \
+    --out "$out/forward-camera.yaml" --report "$out/forward-camera.md" \
+    --json "$out/forward-camera.json"
+afvnn tune "$clips" "$out/suite-all" --model lgmd "${common[@]}" \
+    --out "$out/lgmd.yaml" --report "$out/lgmd.md" --json "$out/lgmd.json"
+echo "reports: $out/forward-camera.md $out/lgmd.md"

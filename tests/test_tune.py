@@ -242,13 +242,14 @@ class Spy(Tuner):
         return super().evaluate(params, indices, purpose)
 
 
-def _tuner(clips_dir: Path, tmp_path: Path, cls: type[Tuner] = Tuner, trials: int = 3) -> Tuner:
+def _tuner(clips_dir: Path, tmp_path: Path, cls: type[Tuner] = Tuner, trials: int = 3,
+           seed: int = 5, repeats: int = 1, db: str = "s.db") -> Tuner:
     clips = load_clips(plan_clips(pair_sources([str(clips_dir)], []), print), (128, 128), 1,
                        print)
     config = TuneConfig("afvnn", Params(), build_space("afvnn", Params, Params()),
-                        Objective("hits"), trials=trials, folds=3, seed=5)
+                        Objective("hits"), trials=trials, folds=3, seed=seed, repeats=repeats)
     evaluator = Evaluator(clips, "afvnn", 10)
-    return cls(config, clips, evaluator, f"sqlite:///{tmp_path / 's.db'}", "s")
+    return cls(config, clips, evaluator, f"sqlite:///{tmp_path / db}", "s")
 
 
 def test_cross_validation_never_scores_a_clip_with_a_setting_tuned_on_it(
@@ -275,6 +276,36 @@ def test_cross_validation_never_scores_a_clip_with_a_setting_tuned_on_it(
     stored = {name: json.loads(v) for name, v in rows}
     for fold in result.folds:
         assert stored[fold.study_name] == [result.clips[i].name for i in fold.held_out]
+
+
+@pytest.mark.slow
+def test_repeats_cross_validate_on_other_splits(clips_dir: Path, tmp_path: Path) -> None:
+    """Repeat r is the cross-validation of --seed + r - 1, held out as strictly as one; the
+    score is the mean of the repeats' pooled scores."""
+    tuner = _tuner(clips_dir, tmp_path, Spy, trials=2, repeats=2)
+    tuner.calls = []
+    result = tuner.run()
+    assert result.repeats == 2 and len(result.folds) == 6 and result.cross_validated
+    splits = []
+    for r in (1, 2):
+        folds = [f for f in result.folds if f.repeat == r]
+        assert sorted(i for f in folds for i in f.held_out) == list(range(len(result.clips)))
+        splits.append(sorted(tuple(f.held_out) for f in folds))
+        for f in folds:
+            trained = {i for (what, label), ix in tuner.calls if (what, label) == ("train", f.label)
+                       for i in ix}
+            assert trained == set(f.train) and not trained & set(f.held_out)
+    assert splits[0] != splits[1]  # another split, not the same one again
+    assert result.same_splits() == []
+    scores = [result.repeat_score(r) for r in (1, 2)]
+    assert result.cv_score == pytest.approx(sum(scores) / 2)  # type: ignore[arg-type]
+    # Repeat 2 is what a run of one repeat with the next seed holds out.
+    alone = _tuner(clips_dir, tmp_path, trials=2, seed=6, db="alone.db").run()
+    second = [f for f in result.folds if f.repeat == 2]
+    assert [f.held_out for f in second] == [f.held_out for f in alone.folds]
+    assert [f.history for f in second] == [f.history for f in alone.folds]
+    assert result.repeat_score(2) == alone.cv_score
+    assert [f.study_name for f in second] == [f"s.rep2.fold{i}of3" for i in (1, 2, 3)]
 
 
 @pytest.mark.slow
@@ -311,6 +342,21 @@ def test_output_validates_and_records_its_provenance(clips_dir: Path, tmp_path: 
     assert invoke_params_validate(out).exit_code == 0
     report = (tmp_path / "t.md").read_text()
     assert "## Folds" in report and "| looming.avi | collision |" in report
+    twice = tmp_path / "twice.yaml"
+    res = tune(clips_dir, twice, "--trials", "2", "--repeats", "2", "--report",
+               str(tmp_path / "twice.md"))
+    assert res.exit_code == 0, res.output
+    doc = json.loads(twice.with_suffix(".json").read_text())
+    per_repeat = doc["scores"]["cross_validated_per_repeat"]
+    assert len(per_repeat) == 2 and doc["repeats"] == 2
+    assert doc["scores"]["cross_validated"] == pytest.approx(sum(per_repeat) / 2)
+    assert "mean of 2 repeats" in twice.read_text()
+    assert "held out, repeat 2" in (tmp_path / "twice.md").read_text()
+    # Three clips of a kind fall into two folds as 2 + 1 in three ways, seen from the
+    # fold of one: seeds 3 and 4 may split alike, and a user is told so.
+    doc_folds = [sorted(map(tuple, (s["held_out"] for s in doc["studies"] if s["repeat"] == r)))
+                 for r in (1, 2)]
+    assert ("split the clips the same way" in res.stderr) == (doc_folds[0] == doc_folds[1])
 
 
 def invoke_params_validate(path: Path, *extra: str) -> Result:
@@ -388,6 +434,7 @@ def test_ctrl_c_writes_the_best_setting_so_far(clips_dir: Path, tmp_path: Path,
     (["EMPTY"], "labels file not found"),
     (["CLIPS", "--min-warning", "soon"], "--min-warning"),
     (["CLIPS", "--folds", "7"], "--folds 7"),
+    (["CLIPS", "--folds", "1", "--repeats", "2"], "--repeats needs --folds 2"),
     (["CLIPS", "--params", "SPACE"], "unknown parameter 'bogus'"),
     (["CLIPS", "--json", "LABELS"], "--json would overwrite the input --labels"),
 ])

@@ -109,6 +109,10 @@ def tune_progress(enabled: bool) -> Iterator[Callable[[str, int, int, float | No
               help="Trials per study (the shipped fit and each fold get the same budget).")
 @click.option("--folds", type=click.IntRange(min=1), default=3, show_default=True,
               help="Cross-validation folds by clip, stratified (1: no cross-validation).")
+@click.option("--repeats", type=click.IntRange(min=1), default=1, show_default=True,
+              help="Cross-validations on other splits (repeat r: the folds of seed + r - 1); "
+                   "the cross-validated score is their mean. One split's figure moves with "
+                   "where its clips fell.")
 @click.option("--objective", type=click.Choice(OBJECTIVES), default="hits", show_default=True,
               help="hits: hit rate before contact - weight x share of non-collisions "
                    "alarmed; success: the paper's success rate - the same; f1: frame-level F1.")
@@ -149,7 +153,7 @@ def tune_progress(enabled: bool) -> Iterator[Callable[[str, int, int, float | No
 @click.pass_context
 def tune(ctx: click.Context, folders: tuple[str, ...], labels: tuple[str, ...], model: str,
          params_file: str | None, space_file: str | None, trials: int, folds: int,
-         objective: str, weight: float, min_warning: str, tolerance: int, group: str,
+         repeats: int, objective: str, weight: float, min_warning: str, tolerance: int, group: str,
          sampler: str,
          seed: int, jobs: int | None, out: str, report_path: str | None,
          json_path: str | None, storage: str | None, study_name: str | None, resume: bool,
@@ -172,7 +176,9 @@ def tune(ctx: click.Context, folders: tuple[str, ...], labels: tuple[str, ...], 
     space = build_space(model, cls, start, load_space_spec(space_file))
     config = TuneConfig(model, start, space,
                         Objective(objective, weight, parse_warning(min_warning)),
-                        trials, folds, sampler, seed, tolerance, keep_tuned, group)
+                        trials, folds, sampler, seed, tolerance, keep_tuned, group, repeats)
+    if repeats > 1 and folds < 2:
+        raise click.UsageError("--repeats needs --folds 2 or more")
     group_keys([], group)  # a bad REGEX fails here, before any decoding
     sources = pair_sources(folders, labels)
     url = storage or default_storage(out)
@@ -213,6 +219,9 @@ def tune(ctx: click.Context, folders: tuple[str, ...], labels: tuple[str, ...], 
         click.echo(f"afvnn: error: interrupted; {out} holds the best setting found so far "
                    "(not cross-validated); --resume continues", err=True)
         sys.exit(EXIT_INTERRUPTED)
+    for a, b in result.same_splits():
+        _warn(f"--repeats: repeats {a} and {b} split the clips the same way (too few clips "
+              "of a kind for another split), so the mean counts that split twice")
     if result.chosen == "start":
         _warn(f"tuning did not beat the start setting on held-out clips; {out} holds the "
               "start (--keep-tuned writes the tuned one)")

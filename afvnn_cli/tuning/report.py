@@ -65,15 +65,25 @@ def summary_lines(result: TuneResult) -> list[str]:
         + (f", {result.folds[0].study_name} ... {result.folds[-1].study_name} "
            f"(cross-validation)" if result.folds else ""),
     ]
+    R = result.repeats
     if result.folds:
-        lines.append(f"folds: {len(result.folds)} by clip, stratified into collisions and "
-                     "non-collisions (seed " + str(c.seed) + ")")
+        k = len(result.folds) // max(R, 1)
+        seeds = (f"seed {c.seed}" if R == 1 else
+                 f"{R} repeats on other splits, seeds {c.seed}-{c.seed + R - 1}")
+        lines.append(f"folds: {k} by clip, stratified into collisions and "
+                     f"non-collisions ({seeds})")
         for f in result.folds:
             lines.append(f"  {f.label}: " + ", ".join(result.clips[i].name for i in f.held_out))
     folds = ", ".join(_num(result.fold_score(f)) for f in result.folds)
+    if R > 1:
+        per_repeat = ", ".join(_num(result.repeat_score(r)) for r in range(1, R + 1))
+        how = (f" (mean of {R} repeats, held-out clips pooled in each: {per_repeat}; "
+               f"per fold {folds})")
+    else:
+        how = f" (held-out clips pooled; per fold {folds})"
     lines += [
         f"cross-validated score: {_num(result.cv_score)}"
-        + (f" (held-out clips pooled; per fold {folds})" if result.cv_score is not None else ""),
+        + (how if result.cv_score is not None else ""),
         f"training score of the shipped fit: {_num(result.train_score)} "
         f"(study {final.study_name}, trial {final.best_trial}, {final.trials} trials)",
         f"start setting, untuned: {_num(result.start_score)}",
@@ -150,8 +160,9 @@ def _value(table: ParamTable | None, key: str) -> str:
 def render_markdown(result: TuneResult, command: str) -> str:
     """The report: scores side by side (start, training, held out), per fold and per clip."""
     c, final = result.config, result.final
-    held = result.held_out()
-    fold_of = {i: f.label for f in result.folds for i in f.held_out}
+    R = result.repeats
+    held = [result.held_out(r) for r in range(1, R + 1)]
+    fold_of = {i: f.label for f in result.folds if f.repeat == 1 for i in f.held_out}
     out = ["# afvnn tune", "", "```", command, "```", ""]
     out += [f"  - {line.strip()}" if line.startswith("  ") else f"- {line}"
             for line in summary_lines(result)]
@@ -161,7 +172,8 @@ def render_markdown(result: TuneResult, command: str) -> str:
     out += ["## Scores", "",
             f"Objective: {_objective_line(result)}. The start setting was fitted on none of "
             "the clips, so its score is already a held-out one; the cross-validated score "
-            "pools every clip scored by the fold setting that never saw it; the training "
+            "pools every clip scored by the fold setting that never saw it (with --repeats, "
+            "each cross-validation on its own split, and the score is their mean); the training "
             "score is the shipped fit's on the clips it was fitted on.", ""]
     all_clips = final.train
     rows = [["start (untuned), all clips", _num(result.start_score),
@@ -169,9 +181,12 @@ def render_markdown(result: TuneResult, command: str) -> str:
             ["shipped fit, training (all clips)", _num(result.train_score),
              totals_cell(result, result.final_scores)]]
     if result.cross_validated:
-        pooled = [held[i] for i in sorted(held)]
-        rows.append(["cross-validated (held-out clips pooled)", _num(result.cv_score),
-                     totals_cell(result, pooled)])
+        for r, scores in enumerate(held, 1):
+            what = f"cross-validation {r}" if R > 1 else "cross-validated"
+            rows.append([f"{what} (held-out clips pooled)", _num(result.repeat_score(r)),
+                         totals_cell(result, [scores[i] for i in sorted(scores)])])
+        if R > 1:
+            rows.append([f"cross-validated: mean of the {R}", _num(result.cv_score), ""])
     out += _table(["setting", "score", "counts"], rows)
     if result.folds:
         out += ["## Folds", "",
@@ -197,9 +212,11 @@ def render_markdown(result: TuneResult, command: str) -> str:
     by_final = dict(zip(all_clips, result.final_scores, strict=False))
     rows = [[clip.name, "collision" if clip.positive else "none", fold_of.get(i, "-"),
              clip_cell(result, by_start.get(i)), clip_cell(result, by_final.get(i)),
-             clip_cell(result, held.get(i))]
+             *(clip_cell(result, h.get(i)) for h in held)]
             for i, clip in enumerate(result.clips)]
-    out += _table(["clip", "truth", "fold", "start", "shipped fit (training)", "held out"],
+    held_heads = ([f"held out, repeat {r}" for r in range(1, R + 1)] if R > 1
+                  else ["held out"])
+    out += _table(["clip", "truth", "fold", "start", "shipped fit (training)", *held_heads],
                   rows)
     keys = _changed(result)
     out += ["## Parameters", "", "Keys where a fitted setting differs from the start.", ""]
@@ -235,7 +252,8 @@ def _scores_json(result: TuneResult, indices: Sequence[int],
 
 def _run_json(result: TuneResult, run: StudyRun) -> dict[str, Any]:
     return {
-        "label": run.label, "study": run.study_name, "trials": run.trials,
+        "label": run.label, "study": run.study_name, "repeat": run.repeat,
+        "trials": run.trials,
         "train": [result.clips[i].name for i in run.train],
         "held_out": [result.clips[i].name for i in run.held_out],
         "best_trial": run.best_trial, "train_score": run.best_value,
@@ -258,13 +276,16 @@ def result_document(result: TuneResult, command: str) -> dict[str, Any]:
                                         "min_warning": str(c.objective.min_warning),
                                         "description": c.objective.describe()},
         "tolerance": c.tolerance, "sampler": c.sampler, "seed": c.seed, "trials": c.trials,
-        "folds": c.folds, "storage": result.storage, "space": c.space.to_json(),
+        "folds": c.folds, "repeats": c.repeats, "storage": result.storage,
+        "space": c.space.to_json(),
         "interrupted": result.interrupted, "seconds": round(result.seconds, 3),
         "seconds_per_trial": result.seconds_per_trial,
         "clips": [{"name": x.name, "path": x.path, "frames": len(x.frames), "fps": x.fps,
                    "truth": [list(r) for r in x.truth]} for x in result.clips],
         "scores": {"start": result.start_score, "train": result.train_score,
                    "cross_validated": result.cv_score,
+                   "cross_validated_per_repeat": [result.repeat_score(r)
+                                                  for r in range(1, result.repeats + 1)],
                    "start_negatives_alarmed": alarmed_share(t) if t else None},
         "chosen": result.chosen,
         "shipped": result.shipped.to_dict() if result.shipped is not None else None,

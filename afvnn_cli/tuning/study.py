@@ -10,7 +10,10 @@ The procedure (``docs/evaluation.md``, *afvnn tune*):
    scored on the fold it never saw. The cross-validated (CV) score is the
    objective over those held-out scores pooled: every clip scored once, by a
    setting not tuned on it. It estimates how the tuning procedure does on unseen
-   footage, which the shipped fit's own training score overstates.
+   footage, which the shipped fit's own training score overstates. With
+   ``repeats`` R > 1 the cross-validation runs R times on other splits (repeat r
+   has the folds and fold seeds of ``seed + r - 1``) and the CV score is the mean
+   of the R pooled scores: one split's figure moves with where its clips fell.
 3. **The choice, by CV score.** The start setting was tuned on none of the clips,
    so its score on them is already a held-out score. The tuned setting is shipped
    only if the CV score beats it; otherwise tuning overfits and the start is
@@ -77,9 +80,15 @@ class TuneConfig:
     keep_tuned: bool = False
     #: Clips whose names are equal once this is removed share a fold (:mod:`.folds`).
     group: str = DEFAULT_GROUP
+    #: Cross-validations on different splits (repeat r: the folds of ``seed + r - 1``).
+    repeats: int = 1
 
     def fingerprint(self, clips: Sequence[Clip]) -> str:
-        """What a resumed study must share with the one it continues."""
+        """What a resumed study must share with the one it continues.
+
+        Not ``repeats``: a repeat's folds follow from the seed and the clips, so a resume
+        with more repeats continues the studies there are and adds the others.
+        """
         return json.dumps({
             "model": self.model, "start": self.start.to_dict(), "space": self.space.to_json(),
             "objective": [self.objective.name, self.objective.weight,
@@ -107,6 +116,8 @@ class StudyRun:
     seed: int = 0
     #: The held-out clips scored by :attr:`best` (empty for the shipped fit).
     held_out_scores: list[VideoScore] = field(default_factory=list)
+    #: Which cross-validation the fold belongs to, from 1 (0 for the shipped fit).
+    repeat: int = 0
 
 
 @dataclass
@@ -128,18 +139,39 @@ class TuneResult:
     def cross_validated(self) -> bool:
         return bool(self.folds) and all(f.held_out_scores for f in self.folds)
 
-    def held_out(self) -> dict[int, VideoScore]:
-        """Each clip's score by the fold setting that never saw it."""
-        return {i: s for f in self.folds for i, s in zip(f.held_out, f.held_out_scores,
-                                                          strict=False)}
+    @property
+    def repeats(self) -> int:
+        return max((f.repeat for f in self.folds), default=0)
+
+    def held_out(self, repeat: int = 1) -> dict[int, VideoScore]:
+        """Each clip's score by the fold setting of cross-validation ``repeat`` that never
+        saw it."""
+        return {i: s for f in self.folds if f.repeat == repeat
+                for i, s in zip(f.held_out, f.held_out_scores, strict=False)}
+
+    def same_splits(self) -> list[tuple[int, int]]:
+        """Pairs of repeats whose folds hold the same clips (too few clips per stratum for
+        another split): their mean counts that split twice."""
+        splits = [sorted(tuple(f.held_out) for f in self.folds if f.repeat == r)
+                  for r in range(1, self.repeats + 1)]
+        return [(a + 1, b + 1) for a in range(len(splits)) for b in range(a + 1, len(splits))
+                if splits[a] == splits[b]]
+
+    def repeat_score(self, repeat: int) -> float | None:
+        """The objective over the held-out scores of one cross-validation, pooled."""
+        if not self.cross_validated:
+            return None
+        held = self.held_out(repeat)
+        return self.config.objective.value([held[i] for i in sorted(held)])
 
     @property
     def cv_score(self) -> float | None:
-        """The objective over all held-out scores pooled (None if not cross-validated)."""
-        if not self.cross_validated:
+        """The objective over all held-out scores pooled, averaged over the repeats (None
+        if not cross-validated)."""
+        scores = [self.repeat_score(r) for r in range(1, self.repeats + 1)]
+        if not scores or None in scores:
             return None
-        held = self.held_out()
-        return self.config.objective.value([held[i] for i in sorted(held)])
+        return sum(scores) / len(scores)  # type: ignore[arg-type]
 
     def fold_score(self, fold: StudyRun) -> float | None:
         return self.config.objective.value(fold.held_out_scores) if fold.held_out_scores else None
@@ -248,12 +280,20 @@ class Tuner:
         if k < 2:
             return final, []
         names = [c.name for c in self.clips]
-        folds = stratified_folds(names, [(c.source, c.positive) for c in self.clips], k,
-                                 self.config.seed, group_keys(names, self.config.group))
-        runs = [StudyRun(f"fold {i + 1}", f"{self.name}.fold{i + 1}of{k}",
-                         [j for j in every if j not in held], list(held),
-                         seed=self.config.seed + i + 1)
-                for i, held in enumerate(folds)]
+        strata = [(c.source, c.positive) for c in self.clips]
+        groups = group_keys(names, self.config.group)
+        runs = []
+        repeats = self.config.repeats
+        for r in range(1, repeats + 1):
+            # Repeat r is the cross-validation a run with --seed + r - 1 makes: its folds
+            # and its samplers' seeds; repeat 1's studies keep their names of one repeat.
+            seed = self.config.seed + r - 1
+            label = f"repeat {r}, fold" if repeats > 1 else "fold"
+            prefix = f"{self.name}.rep{r}" if r > 1 else self.name
+            for i, held in enumerate(stratified_folds(names, strata, k, seed, groups)):
+                runs.append(StudyRun(f"{label} {i + 1}", f"{prefix}.fold{i + 1}of{k}",
+                                     [j for j in every if j not in held], list(held),
+                                     seed=seed + i + 1, repeat=r))
         return final, runs
 
     def run(self, progress: Progress | None = None) -> TuneResult:
