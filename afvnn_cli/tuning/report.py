@@ -67,10 +67,9 @@ def summary_lines(result: TuneResult) -> list[str]:
     ]
     R = result.repeats
     if result.folds:
-        k = len(result.folds) // max(R, 1)
         seeds = (f"seed {c.seed}" if R == 1 else
                  f"{R} repeats on other splits, seeds {c.seed}-{c.seed + R - 1}")
-        lines.append(f"folds: {k} by clip, stratified into collisions and "
+        lines.append(f"folds: {c.folds} by clip, stratified into collisions and "
                      f"non-collisions ({seeds})")
         for f in result.folds:
             lines.append(f"  {f.label}: " + ", ".join(result.clips[i].name for i in f.held_out))
@@ -162,7 +161,7 @@ def render_markdown(result: TuneResult, command: str) -> str:
     c, final = result.config, result.final
     R = result.repeats
     held = [result.held_out(r) for r in range(1, R + 1)]
-    fold_of = {i: f.label for f in result.folds if f.repeat == 1 for i in f.held_out}
+    fold_of = {i: f.label for f in result.repeat_folds(1) for i in f.held_out}
     out = ["# afvnn tune", "", "```", command, "```", ""]
     out += [f"  - {line.strip()}" if line.startswith("  ") else f"- {line}"
             for line in summary_lines(result)]

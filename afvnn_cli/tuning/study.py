@@ -143,16 +143,20 @@ class TuneResult:
     def repeats(self) -> int:
         return max((f.repeat for f in self.folds), default=0)
 
+    def repeat_folds(self, repeat: int) -> list[StudyRun]:
+        """The fold studies of cross-validation ``repeat`` (from 1)."""
+        return [f for f in self.folds if f.repeat == repeat]
+
     def held_out(self, repeat: int = 1) -> dict[int, VideoScore]:
         """Each clip's score by the fold setting of cross-validation ``repeat`` that never
         saw it."""
-        return {i: s for f in self.folds if f.repeat == repeat
+        return {i: s for f in self.repeat_folds(repeat)
                 for i, s in zip(f.held_out, f.held_out_scores, strict=False)}
 
     def same_splits(self) -> list[tuple[int, int]]:
         """Pairs of repeats whose folds hold the same clips (too few clips per stratum for
         another split): their mean counts that split twice."""
-        splits = [sorted(tuple(f.held_out) for f in self.folds if f.repeat == r)
+        splits = [sorted(tuple(f.held_out) for f in self.repeat_folds(r))
                   for r in range(1, self.repeats + 1)]
         return [(a + 1, b + 1) for a in range(len(splits)) for b in range(a + 1, len(splits))
                 if splits[a] == splits[b]]
@@ -168,9 +172,9 @@ class TuneResult:
     def cv_score(self) -> float | None:
         """The objective over all held-out scores pooled, averaged over the repeats (None
         if not cross-validated)."""
-        scores = [self.repeat_score(r) for r in range(1, self.repeats + 1)]
-        if not scores or None in scores:
+        if not self.cross_validated:
             return None
+        scores = [self.repeat_score(r) for r in range(1, self.repeats + 1)]
         return sum(scores) / len(scores)  # type: ignore[arg-type]
 
     def fold_score(self, fold: StudyRun) -> float | None:
