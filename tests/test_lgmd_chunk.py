@@ -11,7 +11,7 @@ import pytest
 from click.testing import CliRunner
 from helpers import ground_approach_frames
 
-from afvnn_cli import pipeline
+from afvnn_cli import lane_process, pipeline
 from afvnn_cli.cli.main import cli
 from afvnn_cli.models import lgmd
 from afvnn_cli.models.afvnn import AFVNNModel
@@ -181,6 +181,10 @@ def test_detect_csv_is_that_of_frame_by_frame_stepping(tmp_path: Path,
                 (tmp_path / f"{name}.lgmd.csv").read_bytes())
 
     monkeypatch.setattr(LgmdModel, "step_chunk", counted)
+    # LGMD steps in this process, where its calls can be counted: with a core free at the
+    # start, detect steps the second model in a forked child (lane_process), whose calls
+    # this list never sees (CI's stop 34 met that on a quiet machine).
+    monkeypatch.setattr(lane_process, "available", lambda source: False)
     chunked = detect("chunked")
     assert calls and max(calls) == pipeline.CHUNK_FRAMES
     # The same run with LGMD stepped one frame at a time, as before step_chunk.
