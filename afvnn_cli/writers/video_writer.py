@@ -124,7 +124,6 @@ class AnnotatedVideo:
         self._writer: cv2.VideoWriter | None = None
         self._tmp: str | None = None
         self.fourcc: str | None = None
-        self.frames_written = 0
 
     def sink(self, model: str) -> _Part:
         """The sink to feed with ``model``'s records."""
@@ -179,7 +178,6 @@ class AnnotatedVideo:
                    [self._infos[i] for i in range(len(self.models))])
         assert self._writer is not None
         self._writer.write(canvas)
-        self.frames_written += 1
 
     def _finish(self) -> None:
         if self._writer is None:
