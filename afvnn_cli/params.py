@@ -289,6 +289,7 @@ class Params(ParamTable):
                 f"32, so width and height must be multiples of 64 (got {p.width}x{p.height}; "
                 "retina_pool_below_fps: 0 keeps the full retina at every frame rate)"
             )
+        _check_direction_blocks(p)
         if abs(sum(sum(r) for r in p.w_uv)) < 1e-12:
             raise ParamError("parameter 'w_uv': the weights must not sum to zero")
         if 0 < p.ttc_onset_gate <= 1:
@@ -300,6 +301,38 @@ class Params(ParamTable):
 
 
 yaml_key = key_of
+
+
+def _check_direction_blocks(p: Params) -> None:
+    """A rule that needs the expansion index needs more than one direction block.
+
+    A 32 x 32 retina has 8 x 8 medulla cells, one block of Eq. (13)-(14)'s 8 x 8 sums,
+    and the index about the centre of activity of one block is 0 by construction. Then
+    'direction-or-expansion' is 'direction-and-spikes' (I_E never 1), and 'time-to-contact'
+    with its gate at 0 or above never alarms unless its block cue (ttc_local_threshold)
+    is on, which reads each block's own directions instead. retina_pool_below_fps halves
+    the retina on slow video, so a 64 x 64 table meets this at run time.
+    """
+    rule = AlarmRule(p.alarm_rule)
+    never = (rule is AlarmRule.TIME_TO_CONTACT and p.ttc_expansion_gate >= 0
+             and p.ttc_local_threshold <= 0)
+    if not never and rule is not AlarmRule.DIRECTION_OR_EXPANSION:
+        return
+    pooled = p.retina_pool_below_fps > 0 and (p.width, p.height) == (64, 64)
+    if (p.width, p.height) != (32, 32) and not pooled:
+        return
+    if pooled:
+        retina, when = "a 64x64 retina pooled to 32x32 (retina_pool_below_fps)", (
+            f"on video slower than {p.retina_pool_below_fps:g} fps ")
+        larger = "128x64 or more, retina_pool_below_fps: 0"
+    else:
+        retina, when, larger = "a 32x32 retina", "", "64x32 or more"
+    what = (f"could never alarm; use a retina of {larger}, ttc_expansion_gate: -1 or "
+            "ttc_local_threshold > 0" if never
+            else f"would be 'direction-and-spikes'; use a retina of {larger}, or that rule")
+    raise ParamError(
+        f"parameter 'alarm_rule': {retina} has one direction block, whose expansion index "
+        f"is 0 by construction, so {when}'{p.alarm_rule}' {what}")
 
 
 def _check_type(key: str, f: dataclasses.Field[Any], value: Any) -> Any:

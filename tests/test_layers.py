@@ -262,6 +262,22 @@ def test_expansion_index_outward_inward_and_translation():
     assert expansion_index(np.zeros((1, 2, 25)), centres)[0] == 0.0
 
 
+def test_one_direction_block_has_no_expansion_index():
+    """A 32 x 32 retina's 8 x 8 medulla cells make one block; two blocks read an axis."""
+    from afvnn_cli.avcdm.direction import block_centres, expansion_index
+
+    one = block_centres(8, 8)
+    assert one.tolist() == [[4.0, 4.0]]
+    rng = np.random.default_rng(3)
+    # The centre of activity of one block is that block's centre: no block lies outward.
+    assert not expansion_index(rng.normal(size=(6, 2, 1)), one).any()
+    two = block_centres(8, 16)  # a 64 x 32 retina: blocks left and right, none offset
+    assert two.tolist() == [[4.0, 4.0], [4.0, 12.0]]
+    apart = np.array([[[-1.0, 1.0], [0.0, 0.0]]])  # the left block left, the right right
+    assert expansion_index(apart, two)[0] == pytest.approx(1.0)
+    assert expansion_index(-apart, two)[0] == pytest.approx(-1.0)
+
+
 def test_direction_or_expansion_alarm_rule():
     i_d = np.array([True, False, False, True])
     i_e = np.array([False, True, False, True])

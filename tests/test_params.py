@@ -116,3 +116,33 @@ def test_a_key_given_twice_is_refused_but_a_merge_may_override(tmp_path):
     f.write_text("<<: {tau: 0.3, l: 4}\ntau: 0.2\n")
     p = load_params(f)
     assert (p.tau, p.l) == (0.2, 4)
+
+
+@pytest.mark.parametrize(
+    ("base", "changes", "refused"),
+    [("table1", {"width": 32, "height": 32, "alarm_rule": "time-to-contact"}, "never alarm"),
+     ("table1", {"width": 32, "height": 32, "alarm_rule": "direction-or-expansion"},
+      "would be 'direction-and-spikes'"),
+     ("forward-camera", {"width": 64, "height": 64, "ttc_local_threshold": 0},
+      "on video slower than 28 fps 'time-to-contact' could never alarm"),
+     # Each neighbour of those three has an index, or does not need one.
+     ("table1", {"width": 32, "height": 32}, None),
+     ("table1", {"width": 64, "height": 32, "alarm_rule": "time-to-contact"}, None),
+     ("table1", {"width": 32, "height": 32, "alarm_rule": "time-to-contact",
+                 "ttc_expansion_gate": -1}, None),
+     ("table1", {"width": 32, "height": 32, "alarm_rule": "time-to-contact",
+                 "ttc_local_threshold": 0.5}, None),
+     ("forward-camera", {"width": 64, "height": 64}, None),
+     ("forward-camera", {"width": 64, "height": 64, "ttc_local_threshold": 0,
+                         "retina_pool_below_fps": 0}, None),
+     ("forward-camera", {"width": 128, "height": 64, "ttc_local_threshold": 0}, None)],
+)
+def test_a_rule_reading_the_expansion_index_needs_two_direction_blocks(
+        base: str, changes: dict[str, object], refused: str | None) -> None:
+    table = load_params(base)
+    if refused is None:
+        assert from_mapping(changes, table).width == changes["width"]
+        return
+    with pytest.raises(ParamError, match="has one direction block") as caught:
+        from_mapping(changes, table)
+    assert refused in str(caught.value)

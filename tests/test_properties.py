@@ -70,6 +70,12 @@ def tables(draw: st.DrawFn, cls: type[ParamTable], size: int) -> Any:
             values["retina_pool_below_fps"] = 0.0
         if values["ttc_onset_gate"] <= 1:  # a factor: 0 (off) or more than 1
             values["ttc_onset_gate"] = 0.0
+        # One direction block (a 32 x 32 retina, pooled or not) has no expansion index.
+        if size == 32 or (size == 64 and values["retina_pool_below_fps"] > 0):
+            if values["alarm_rule"] == "direction-or-expansion":
+                values["alarm_rule"] = "direction-and-spikes"
+            if values["ttc_local_threshold"] <= 0:
+                values["ttc_expansion_gate"] = -1.0
     if cls is LgmdParams:
         values["n_sp"] = draw(st.integers(1, values["n_ts"]))
     return cls(**values)
