@@ -93,7 +93,7 @@ def remove_stale(directory: str | os.PathLike[str]) -> list[Path]:
     Only names of the :func:`temp_beside` form are touched; a live run's files and
     those of other machines stay. Returns what was removed.
     """
-    removed = []
+    removed: list[Path] = []
     try:
         names = os.listdir(directory)
     except OSError:

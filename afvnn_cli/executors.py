@@ -21,7 +21,7 @@ import signal
 import threading
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from typing import Any
+from typing import Any, Protocol
 
 import cv2
 
@@ -36,7 +36,15 @@ DASK_EXTRA = "pip install 'afvnn[dask]'"
 _CONNECT_TIMEOUT = "10s"
 _progress_queue: Any = None
 
-Results = Iterator[list[VideoResult]]
+
+class Results(Protocol):
+    """Each video's results as it finishes; ``close()`` stops what has not run yet."""
+
+    def __iter__(self) -> Iterator[list[VideoResult]]: ...
+
+    def __next__(self) -> list[VideoResult]: ...
+
+    def close(self) -> None: ...
 
 
 class ExecutorError(AfvnnError):

@@ -137,7 +137,8 @@ def merged_labels(path: str | os.PathLike[str], new: Mapping[str, list[Region]])
 
     def rows_of(video: str, template: list[str]) -> list[list[str]]:
         made = []
-        for region in new[video] or [None]:
+        regions: list[tuple[int, int] | None] = [*new[video]] or [None]
+        for region in regions:
             row = template + [""] * (len(header) - len(template))
             row[col["video"]] = video
             row[col["start_frame"]], row[col["end_frame"]] = (

@@ -307,6 +307,7 @@ def _step_chunk(lanes: Sequence[_Lane], frames: list[Frame], progress: Progress 
         for lane, mine in zip(here, rows, strict=False):
             outputs = lane.keys[2:]
             if lane.chunked:
+                assert stack is not None  # made above for a chunked lane
                 # (T,) arrays -> Python scalars, a column at a time; the rows only once the
                 # model has stepped the whole chunk.
                 mine.extend(zip(indices, times, *lane_process.step_columns(

@@ -20,6 +20,7 @@ import itertools
 import os
 from collections.abc import Iterator
 from pathlib import Path
+from typing import IO, TYPE_CHECKING, TypeGuard
 
 import cv2
 import numpy as np
@@ -27,18 +28,21 @@ import numpy as np
 from afvnn_cli.errors import VideoError
 from afvnn_cli.video import AS_DECODED, Frame, View, describe_source, gray, make_frame
 
+if TYPE_CHECKING:
+    from mcap.reader import McapReader
+
 IMAGE = "sensor_msgs/msg/Image"
 #: Messages whose header stamps estimate a bag's frame rate (:func:`bag_fps`).
 FPS_SAMPLE = 10
 COMPRESSED = "sensor_msgs/msg/CompressedImage"
 
 
-def is_bag(source: object) -> bool:
+def is_bag(source: object) -> TypeGuard[str | os.PathLike[str]]:
     """True for a path to an ``.mcap`` file (a bag, or an error when it is not one)."""
     return isinstance(source, (str, os.PathLike)) and Path(source).suffix.lower() == ".mcap"
 
 
-def _reader(f: object) -> object:
+def _reader(f: IO[bytes]) -> McapReader:
     try:
         from mcap_ros2.decoder import DecoderFactory
     except ImportError:
@@ -59,7 +63,7 @@ def image_topics(path: str | os.PathLike[str]) -> dict[str, str]:
     """
     try:
         with open(path, "rb") as f:
-            summary = _reader(f).get_summary()  # type: ignore[attr-defined]
+            summary = _reader(f).get_summary()
     except FileNotFoundError:
         raise VideoError(f"bag not found: {path}") from None
     except VideoError:

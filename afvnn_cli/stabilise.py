@@ -90,8 +90,9 @@ def translation(before: np.ndarray, after: np.ndarray) -> tuple[float, float] | 
     """
     warp = np.eye(2, 3, dtype=np.float32)
     try:
-        _, warp = cv2.findTransformECC(before, after, warp, cv2.MOTION_TRANSLATION,
-                                       _ECC_CRITERIA, None, _ECC_BLUR)
+        # inputMask None (no mask) works, but OpenCV's stubs leave None out.
+        _, warp = cv2.findTransformECC(  # type: ignore[call-overload]
+            before, after, warp, cv2.MOTION_TRANSLATION, _ECC_CRITERIA, None, _ECC_BLUR)
     except cv2.error:
         return None
     return float(warp[0, 2]), float(warp[1, 2])
@@ -102,7 +103,7 @@ def shifted(image: np.ndarray, shift: Sequence[float] | np.ndarray) -> np.ndarra
 
     Also the synthetic stimuli's camera shake (:mod:`afvnn_cli.synth`).
     """
-    m = np.float32([[1, 0, shift[0]], [0, 1, shift[1]]])
+    m = np.array([[1, 0, shift[0]], [0, 1, shift[1]]], dtype=np.float32)
     height, width = image.shape
     return cv2.warpAffine(image, m, (width, height), flags=cv2.INTER_LINEAR,
                           borderMode=cv2.BORDER_REFLECT)
@@ -191,8 +192,8 @@ class GazeStabiliser:
             width, height = width // factor, height // factor
             image = cv2.resize(image, (width, height), interpolation=cv2.INTER_AREA)
         judge = (min(width, self._judge[0]), min(height, self._judge[1]))
-        judged = (cv2.resize(image, judge, interpolation=cv2.INTER_AREA)
-                  if judge != (width, height) else image).astype(np.float32)
+        judged: np.ndarray = (cv2.resize(image, judge, interpolation=cv2.INTER_AREA)
+                              if judge != (width, height) else image).astype(np.float32)
         estimated = cv2.resize(judged, self._size, interpolation=cv2.INTER_AREA)
         # Blurred once here, as the next frame's "before" too.
         judged = cv2.GaussianBlur(judged, (0, 0), JUDGE_BLUR)

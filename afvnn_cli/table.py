@@ -11,6 +11,7 @@ checks' findings into its own error messages.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from dataclasses import field, fields
 from typing import Any
 
@@ -68,7 +69,7 @@ def fields_by_key(cls: type) -> dict[str, dataclasses.Field[Any]]:
     return {key_of(f): f for f in fields(cls)}
 
 
-def bound_violation(value: float, meta: dict[str, Any]) -> str | None:
+def bound_violation(value: float, meta: Mapping[str, Any]) -> str | None:
     """Why ``value`` breaks the field's bounds (``"must be > 0"``), or None when it does not.
 
     >>> bound_violation(0.0, {"lo": 0, "lo_open": True, "hi": None, "hi_open": False})
@@ -82,7 +83,7 @@ def bound_violation(value: float, meta: dict[str, Any]) -> str | None:
     return None
 
 
-def bounds_text(meta: dict[str, Any]) -> str:
+def bounds_text(meta: Mapping[str, Any]) -> str:
     """The allowed values as text: ``a | b`` for choices, ``(0, 0.5]`` for bounds, else ``""``.
 
     >>> bounds_text({"choices": None, "lo": 0, "hi": 0.5, "lo_open": True, "hi_open": False})

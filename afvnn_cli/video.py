@@ -205,9 +205,10 @@ class VideoSource:
         self.view = view
         self.name = describe_source(source)
         self.size = size
-        is_file = isinstance(self.source, str) and "://" not in self.source
-        if is_file:
-            check_video_file(self.source)
+        path = self.source if isinstance(self.source, str) and "://" not in self.source else None
+        is_file = path is not None
+        if path is not None:
+            check_video_file(path)
         self._is_file = is_file
         self._cap = self._open(decode_threads)
         if not self._cap.isOpened():
@@ -217,7 +218,7 @@ class VideoSource:
         fps = self._cap.get(cv2.CAP_PROP_FPS)
         # Containers report 0, NaN or absurd rates when they carry none; then time = index.
         self.fps: float | None = fps if math.isfinite(fps) and 0 < fps < 10000 else None
-        if is_file and not Path(self.source).exists() and is_sequence_pattern(Path(self.source)):
+        if path is not None and not Path(path).exists() and is_sequence_pattern(Path(path)):
             self.fps = None  # FFmpeg's image2 reader makes up 25 fps; the images carry none
         count = self._cap.get(cv2.CAP_PROP_FRAME_COUNT)
         self.frame_count: int | None = (

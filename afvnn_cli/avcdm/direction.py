@@ -252,8 +252,10 @@ class DirectionBlocks:
         self._X: np.ndarray | None = None
 
     @property
-    def potentials(self) -> np.ndarray | None:
+    def potentials(self) -> np.ndarray:
         """Every block's ``(X_lobh, X_lobv)`` after the last step, shape ``(B, 2, blocks)``."""
+        if self._X is None:
+            raise RuntimeError("no block potentials before the first step")
         return self._X
 
     def step(self, m2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

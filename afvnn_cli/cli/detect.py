@@ -22,7 +22,7 @@ from afvnn_cli.labels import read_labels
 from afvnn_cli.layers import layer_images
 from afvnn_cli.models import build_models
 from afvnn_cli.models.afvnn import AFVNNModel
-from afvnn_cli.outputs import Outputs, check_clashes, file_stem, named_paths, output_dir
+from afvnn_cli.outputs import Named, Outputs, check_clashes, file_stem, named_paths, output_dir
 from afvnn_cli.pipeline import RunResult, run_models
 from afvnn_cli.version import __version__
 from afvnn_cli.video import describe_source
@@ -225,10 +225,11 @@ def detect(source: str, model_names: list[str], tables: dict[str, Any], csv_path
                            if isinstance(m, AFVNNModel)} if mcap_layers else None)
         given = {k for k, p in (("csv", csv_path), ("mcap", mcap_path), ("plot", plot_path),
                                 ("video", video_path)) if p}
-        inputs = {"SOURCE": [source] if Path(source).exists() else [],
-                  "--labels": [labels_file] if labels_file else [],
-                  **parameter_files(click.get_current_context())}
-        named = {k: [f for f in v if str(f) != STDOUT] for k, v in outputs.by_option(given).items()}
+        inputs: Named = {"SOURCE": [source] if Path(source).exists() else [],
+                         "--labels": [labels_file] if labels_file else [],
+                         **parameter_files(click.get_current_context())}
+        named: dict[str, list[str | Path]] = {
+            k: [f for f in v if str(f) != STDOUT] for k, v in outputs.by_option(given).items()}
         if json_path and json_path != STDOUT:
             named["--json"] = [json_path]
         check_clashes(named, inputs)

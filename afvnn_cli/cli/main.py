@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sys
 import traceback
+from collections.abc import Sequence
 from typing import Any
 
 import click
@@ -19,7 +20,9 @@ def _error(prog: str, message: str) -> None:
 class AfvnnGroup(click.Group):
     """A group whose errors print one line on stderr; ``--debug`` adds the traceback."""
 
-    def main(self, args: Any = None, prog_name: str | None = None, **kwargs: Any) -> Any:
+    def main(self, args: Sequence[str] | None = None, prog_name: str | None = None,
+             complete_var: str | None = None, standalone_mode: bool = True,
+             **kwargs: Any) -> Any:
         argv = list(sys.argv[1:] if args is None else args)
         debug = "--debug" in argv
         prog = prog_name or "afvnn"
@@ -29,7 +32,9 @@ class AfvnnGroup(click.Group):
                 click.echo(ctx.get_help())
             sys.exit(0)
         try:
-            rv = super().main(args=argv, prog_name=prog, standalone_mode=False, **kwargs)
+            # Not standalone whatever is asked: the errors below are this group's to print.
+            rv = super().main(args=argv, prog_name=prog, complete_var=complete_var,
+                              standalone_mode=False, **kwargs)
         except click.exceptions.UsageError as exc:
             # One prefix for every error (docs/errors.md); the hint names the subcommand.
             cmd = exc.ctx.command_path if exc.ctx else prog

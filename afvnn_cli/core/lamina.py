@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
+import numpy.typing as npt
 
 # The 8 neighbours of Eq. (3), centre excluded; 1/8 is a power of two, so the
 # weighted sum equals the plain sum divided by 8 exactly.
@@ -73,8 +74,8 @@ class CartridgeChange:
         float64 or float32.
     """
 
-    def __init__(self, shape: tuple[int, int, int], w: np.ndarray, gain: float,
-                 dtype: type = np.float64):
+    def __init__(self, shape: tuple[int, int, int], w: npt.ArrayLike, gain: float,
+                 dtype: npt.DTypeLike = np.float64):
         B, M, N = shape
         self.dtype = np.dtype(dtype)
         self._rows = (B * M, N)
@@ -124,7 +125,8 @@ class NeighbourMean:
     that exist.
     """
 
-    def __init__(self, shape: tuple[int, ...], border: str, dtype: type = np.float64):
+    def __init__(self, shape: tuple[int, ...], border: str,
+                 dtype: npt.DTypeLike = np.float64):
         *lead, R, S = shape
         self.border = border
         self.shape = (*lead, R + 2, S + 2)

@@ -10,6 +10,7 @@ product; the stepper keeps last frame's features instead of last frame's LMCs.
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 _D = np.sqrt(0.5)  # cos(pi/4) = sin(pi/4)
 
@@ -28,7 +29,7 @@ _FEATURES = np.array([
 
 
 def feature_weights(signs: tuple[float, float, float] = (1.0, 1.0, 1.0),
-                    dtype: type = np.float64) -> np.ndarray:
+                    dtype: npt.DTypeLike = np.float64) -> np.ndarray:
     """The ``(4, 9)`` weights of :func:`block_features`, rows ``S, h, v`` times ``signs``.
 
     :func:`correlate_features` is linear in each of those rows, so a sign folded

@@ -15,6 +15,7 @@ import functools
 from typing import NamedTuple
 
 import numpy as np
+import numpy.typing as npt
 
 from afvnn_cli.core.lamina import CartridgeChange, NeighbourMean
 from afvnn_cli.core.lobula import lobula_input
@@ -60,7 +61,7 @@ class NetworkOutput(NamedTuple):
 class _Front:
     """Eq. (1)-(4) for ``B`` streams: frames in, LMC potentials ``x`` out, in place."""
 
-    def __init__(self, B: int, H: int, W: int, params: Params, dtype: type):
+    def __init__(self, B: int, H: int, W: int, params: Params, dtype: npt.DTypeLike):
         R, S = 6 * H // 8, 6 * W // 8
         self.cartridge_change = CartridgeChange(
             (B, H, W), params.w_uv, luminance_gain(params.luminance_scale), dtype)
@@ -68,8 +69,8 @@ class _Front:
         # E is kept padded, the layout NeighbourMean filters: (padded, interior view).
         self.E = self._padded()
         self.E_prev = self._padded()
-        self.Y = np.empty((B, R, S), dtype=dtype)
-        self.x = np.zeros((B, R, S), dtype=dtype)
+        self.Y: np.ndarray = np.empty((B, R, S), dtype=dtype)
+        self.x: np.ndarray = np.zeros((B, R, S), dtype=dtype)
         self.params = params
 
     def _padded(self) -> tuple[np.ndarray, np.ndarray]:
@@ -95,14 +96,14 @@ class _Front:
 class _Buffers:
     """The state and work arrays of ``B`` streams of ``H x W`` frames."""
 
-    def __init__(self, B: int, H: int, W: int, params: Params, dtype: type = np.float64):
+    def __init__(self, B: int, H: int, W: int, params: Params, dtype: npt.DTypeLike = np.float64):
         R, S = 6 * H // 8, 6 * W // 8
         cells = (R // 3) * (S // 3)
         f = functools.partial(np.empty, dtype=dtype)
         self.shape = (B, H, W)
         self.front = _Front(B, H, W, params, dtype)
-        self.F = f((B, 4, cells))
-        self.F_prev = np.zeros((B, 4, cells), dtype=dtype)
+        self.F: np.ndarray = f((B, 4, cells))
+        self.F_prev: np.ndarray = np.zeros((B, 4, cells), dtype=dtype)
         self.m = f((B, 3, cells))
         self.m_work = f((B, 3, cells))
         self.M = f((B, R // 3, S // 3))

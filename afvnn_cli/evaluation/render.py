@@ -228,7 +228,7 @@ def _cases(video: VideoRecord, result: ModelResult) -> list[tuple[str, str, str 
         if metrics["alarmed"]:
             return [(names[0], "failure", f"false alarm on a negative video: detected {detected}")]
         return [(names[0], "pass", None)]
-    cases = []
+    cases: list[tuple[str, str, str | None]] = []
     for n, r in zip(names, metrics["regions"], strict=True):
         if r["outcome"] == "found":
             cases.append((n, "pass", None))
@@ -279,7 +279,7 @@ def render_junit(doc: Document) -> str:
     suite.attrib.update(attrs)
     if doc.created:
         suite.set("timestamp", str(doc.created))
-    root = ET.Element("testsuites", name="afvnn", **attrs)
+    root = ET.Element("testsuites", {"name": "afvnn", **attrs})
     root.append(suite)
     ET.indent(root)
     return ET.tostring(root, encoding="unicode", xml_declaration=True) + "\n"

@@ -54,7 +54,7 @@ class AFVNNModel:
         "spike_ok",
         "alarm",
     )
-    debug_columns = (
+    debug_columns: tuple[str, ...] = (
         "lobula_input",
         "lobula_input_norm",
         "medulla_sum",
@@ -188,10 +188,10 @@ class AFVNNModel:
 
     def _step(self, frames: np.ndarray) -> dict[str, np.ndarray]:
         stepped = self.clock.ticks(frames) or self._out is None
-        if stepped:
-            self._out = self.network.step(
-                frames if self.pool == 1 else pool_photoreceptors(frames, self.pool))
         out = self._out
+        if stepped or out is None:
+            out = self._out = self.network.step(
+                frames if self.pool == 1 else pool_photoreceptors(frames, self.pool))
         y = out.membrane_potential
         sigma, spike, y_hat, y_bar = self.threshold.step(y)  # Eq. (8)-(10)
         x_h, x_v, block = self.direction.step(out.m2)  # Eq. (13), (14)
@@ -204,6 +204,7 @@ class AFVNNModel:
             expansion = expansion_index(self.direction.potentials, centres)
             i_e = expansion > P.expansion_threshold
         if self.rule is AlarmRule.TIME_TO_CONTACT:
+            assert expansion is not None  # the rule uses the expansion index
             alarm, looming = self._looming_alarm(frames, out, expansion, centres, stepped)
         else:
             alarm = collision_alarm(i_d, i_p, self.rule, i_e)

@@ -406,6 +406,7 @@ class LgmdModel:
             b = self._buf = {k: np.zeros(frames.shape, self._dtype) for k in names}
             if levels:
                 b["last"] = frames.copy()
+        assert b is not None  # made above at the first frame of a size
         return b, first, levels
 
     def _from_levels(self, frames: np.ndarray) -> bool:

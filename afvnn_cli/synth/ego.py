@@ -218,7 +218,9 @@ def street_frames(p: Street, clip: Clip, rng: np.random.Generator,
             static = tracer.image(p.speed * t, yaw)
         image = static.copy()
         if obstacle is not None:
-            image = _draw_obstacle(image, obstacle, clip, xx, yy, tracer.f,
+            # The tracer's float32 focal length, as the clips were always drawn.
+            image = _draw_obstacle(image, obstacle, clip, xx, yy,
+                                   tracer.f,  # type: ignore[arg-type]
                                    image_size(k, t_c, t), yaw)
         if p.shake > 0:
             image = shifted(image, next(shakes))

@@ -57,7 +57,7 @@ def encode_video(path: str | os.PathLike[str], frames: Iterable[np.ndarray], fps
         raise OutputError(f"cannot write a video to a device or FIFO: {path}")
     fd, tmp = temp_beside(target, f".tmp.{ext}")
     os.close(fd)
-    writer = cv2.VideoWriter(tmp, cv2.VideoWriter_fourcc(*FORMATS[ext]), fps, size)
+    writer = cv2.VideoWriter(tmp, cv2.VideoWriter.fourcc(*FORMATS[ext]), fps, size)
     count = 0
     try:
         if not writer.isOpened():

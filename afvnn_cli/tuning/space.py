@@ -178,11 +178,11 @@ def default_range(key: str, f: Any, default: Any, model: str) -> Dimension | Non
         return None
     lo, hi = _nudged(meta)
     if f.type == "int":
-        low = int(lo) if lo is not None else None
-        if low is None or default <= 0:
+        least = int(lo) if lo is not None else None
+        if least is None or default <= 0:
             return None
-        top = 4 * default if hi is None else min(int(hi), max(4 * default, low + 1))
-        return Dimension(key, "int", low=low, high=top)
+        top = 4 * default if hi is None else min(int(hi), max(4 * default, least + 1))
+        return Dimension(key, "int", low=least, high=top)
     far = hi is None or (default > 0 and hi > 10 * default and (lo is None or lo >= 0))
     if far:
         if default <= 0:

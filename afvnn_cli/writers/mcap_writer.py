@@ -288,6 +288,7 @@ class MCAPWriter:
 
     def _alarm_message(self, at: dict[str, Any], start: dict[str, Any],
                        end: dict[str, Any] | None, at_end: bool) -> None:
+        assert self._alarm is not None  # a table with an alarm column has the channel
         message = {
             "frame": at["frame"],
             "time_s": finite(at["time_s"]),

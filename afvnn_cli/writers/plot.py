@@ -254,7 +254,8 @@ class PlotWriter:
         if len(frames):
             top.set_xlim(frames[0] - 0.5, frames[-1] + 0.5)
         if fps:
-            sec = top.secondary_xaxis("top", functions=(lambda f: f / fps, lambda s: s * fps))
+            sec = top.secondary_xaxis("top", functions=(lambda f: np.asarray(f) / fps,
+                                                            lambda s: np.asarray(s) * fps))
             sec.set_xlabel(f"time (s, {fps:g} fps)")
 
     def _title(self, detected: list[Region], partial: bool) -> str:

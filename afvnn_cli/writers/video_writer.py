@@ -153,7 +153,7 @@ class AnnotatedVideo:
         self._tmp = tmp
         for fourcc in codec_for(self.path):
             with _quiet_stderr():
-                writer = cv2.VideoWriter(tmp, cv2.VideoWriter_fourcc(*fourcc), fps, size)
+                writer = cv2.VideoWriter(tmp, cv2.VideoWriter.fourcc(*fourcc), fps, size)
             if writer.isOpened():
                 self._writer, self.fourcc = writer, fourcc
                 return
