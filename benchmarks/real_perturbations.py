@@ -3,8 +3,9 @@
 Each of the 24 real clips (``../shared/data/real-clips``, research use only: the copies
 go to OUTDIR, never into the repository) is re-encoded as mp4v, then changed one way at
 a time: half the resolution, contrast x 0.6, Gaussian noise of std 4 gray levels, black
-bars at the sides or above and below (an eighth of the new side each), and a
-lower frame rate (every n-th frame kept, n = round(fps / 15) or round(fps / 10): 30 fps
+bars at the sides or above and below (an eighth of the new side each), the centre 9:16
+of each frame (portrait, as a phone held upright films), and a lower frame rate (every
+n-th frame kept, n = round(fps / 15) or round(fps / 10): 30 fps
 becomes 15 or 10, 25 becomes 12.5, 20 becomes 20 or 10), either as it is or averaged over
 the n frames it stands for, as a slower camera whose shutter stays open for the whole
 frame time would blur the motion, or written back at the source's rate with each kept
@@ -75,6 +76,15 @@ def _boxed(axis: int) -> Change:
     return change
 
 
+def _portrait(frame: np.ndarray) -> np.ndarray:
+    """The centre 9:16 of the frame, as a phone held upright films the scene: the same
+    height, a narrower view."""
+    h, w = frame.shape[:2]
+    width = min(w, round(h * 9 / 16))
+    left = (w - width) // 2
+    return frame[:, left:left + width].copy()
+
+
 def _every(fps: float, target: float) -> int:
     """Keep every n-th frame to come down to about ``target`` fps (at least every one)."""
     return max(1, round(fps / target))
@@ -86,6 +96,7 @@ def variants(seed: int) -> dict[str, tuple[Change, float | None, Thinning]]:
             "contrast x 0.6": (_contrast, None, "drop"),
             "noise std 4": (_noise(np.random.default_rng(seed)), None, "drop"),
             "pillarboxed": (_boxed(1), None, "drop"), "letterboxed": (_boxed(0), None, "drop"),
+            "portrait": (_portrait, None, "drop"),
             "~15 fps": (_keep, 15.0, "drop"), "~10 fps": (_keep, 10.0, "drop"),
             "~15 fps, exposure": (_keep, 15.0, "average"),
             "~10 fps, exposure": (_keep, 10.0, "average"),
