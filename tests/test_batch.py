@@ -104,6 +104,54 @@ def test_unlabelled_video_is_run_not_scored(folder: Path, tmp_path: Path) -> Non
     assert doc["totals"]["models"]["afvnn"]["videos"] == 1 and doc["totals"]["unlabelled"] == 2
 
 
+def test_without_labels_every_video_runs_and_the_reports_list_the_regions(
+        folder: Path, tmp_path: Path) -> None:
+    (folder / "corrupt.mp4").write_bytes(b"\x00\x01 not an mp4" * 50)
+    paths = {k: tmp_path / f"r.{k}" for k in ("json", "xml", "md")}
+    res = invoke_batch(str(folder), "--json", str(paths["json"]), "--junit", str(paths["xml"]),
+                       "--markdown", str(paths["md"]), "--jobs", "1", "--quiet")
+    assert res.exit_code == 1 and "1 video(s) missing or not decodable" in res.stderr
+    doc = json.loads(paths["json"].read_text())
+    assert doc["labels"] == ""
+    assert {v["name"]: v["status"] for v in doc["videos"]} == {
+        "approach.avi": "unlabelled", "corrupt.mp4": "error", "nested/loom.AVI": "unlabelled",
+        "still.avi": "unlabelled"}
+    # The same regions as a labelled run finds, since labels only score them.
+    labelled = tmp_path / "labelled.json"
+    assert invoke_batch(str(folder), "--labels", str(tmp_path / "labels.csv"), "--json",
+                        str(labelled), "--jobs", "1", "--quiet").exit_code == 1
+    found = {v["name"]: v["models"]["afvnn"]["detected"] for v in doc["videos"]}
+    assert found == {v["name"]: v["models"]["afvnn"]["detected"]
+                     for v in json.loads(labelled.read_text())["videos"]}
+    approach = found["approach.avi"]
+    assert approach, "the looming approach alarms"
+    md = paths["md"].read_text()
+    assert "| video | frames | detected regions | seconds |" in md
+    assert "success" not in md and "true regions" not in md
+    a, b = approach[0]
+    fps = next(v["fps"] for v in doc["videos"] if v["name"] == "approach.avi")
+    frames, seconds = ((f"{a}", f"{a / fps:.2f}") if a == b else
+                       (f"{a}-{b}", f"{a / fps:.2f}-{b / fps:.2f}"))  # the CSV's time_s
+    assert f"| approach.avi | 60 | {frames}" in md and seconds in md
+    assert "| still.avi | 20 | none | none |" in md
+    assert "| corrupt.mp4 | 0 | error: " in md
+    alarmed = sum(bool(r) for r in found.values())
+    regions = sum(len(r) for r in found.values())
+    assert (f"- videos: 3 run, {alarmed} with an alarm ({regions} region"
+            f"{'' if regions == 1 else 's'}), 1 error; no labels") in md
+    suite = ET.parse(paths["xml"]).getroot().find("testsuite")
+    assert suite is not None and (suite.get("skipped"), suite.get("errors")) == ("3", "1")
+    names = [c.get("name") for c in suite.iter("testcase")]
+    assert "corrupt.mp4 unlabelled" in names and not any("negative" in n for n in names)
+    # 'afvnn report' renders the saved document as the batch did.
+    again = tmp_path / "again.md"
+    assert CliRunner().invoke(cli, ["report", str(paths["json"]), "--markdown", str(again),
+                                    "--quiet"]).exit_code == 0
+    assert again.read_text() == md
+    gate = invoke_batch(str(folder), "--baseline", str(labelled), "--quiet")
+    assert gate.exit_code == 2 and "--baseline needs --labels" in gate.stderr
+
+
 def test_per_video_outputs(folder: Path, tmp_path: Path) -> None:
     out = tmp_path / "out"
     res = invoke_batch(str(folder), "--labels", str(tmp_path / "labels.csv"), "--out", str(out),

@@ -1,4 +1,4 @@
-"""``afvnn batch``: every video of a folder against labels, reports and a regression gate."""
+"""``afvnn batch``: every video of a folder, against labels if given; reports, a regression gate."""
 
 from __future__ import annotations
 
@@ -50,6 +50,7 @@ from afvnn_cli.evaluation.metrics import VideoScore, clip_warnings
 from afvnn_cli.evaluation.regressions import regressions
 from afvnn_cli.evaluation.render import (
     headers,
+    labelled,
     right_aligned,
     table_rows,
     totals_lines,
@@ -77,8 +78,9 @@ def print_results(doc: Document, console: Console) -> None:
     for i in keep:
         table.add_column(cols[i], justify="right" if right_aligned(cols[i]) else "left",
                          overflow="fold", min_width=12 if cols[i] == "video" else None)
-    style = {Status.OK: None, Status.UNLABELLED: "dim", Status.ERROR: "red",
-             Status.MISSING: "red"}
+    # Dim marks a video left out of the scores, which says nothing where none is scored.
+    style = {Status.OK: None, Status.UNLABELLED: "dim" if labelled(doc) else None,
+             Status.ERROR: "red", Status.MISSING: "red"}
     for video, row in zip(doc.videos, table_rows(doc), strict=True):
         table.add_row(*(row[i] for i in keep), style=style[video.status])
     console.print(table)
@@ -143,8 +145,8 @@ def batch_progress(enabled: bool, entries: list[Entry]
         yield on_frames, on_video
 
 
-def _entries(folder: str, labels_path: str) -> list[Entry]:
-    labels = read_labels(labels_path)
+def _entries(folder: str, labels_path: str | None) -> list[Entry]:
+    labels = read_labels(labels_path) if labels_path else {}
     videos = find_videos(folder)
     if not videos:
         raise VideoError(f"no videos ({', '.join(sorted(VIDEO_EXTENSIONS))}) under {folder}")
@@ -180,8 +182,10 @@ def _document(entries: list[Entry], results: dict[str, list[VideoResult]],
 
 @click.command()
 @click.argument("folder", type=click.Path())
-@click.option("--labels", "labels_path", required=True, type=click.Path(),
-              help="Labels CSV (video,start_frame,end_frame; other columns ignored).")
+@click.option("--labels", "labels_path", type=click.Path(),
+              help="Labels CSV (video,start_frame,end_frame; other columns ignored). Without "
+                   "it every video is run and none is scored: the reports list the regions "
+                   "found, in frames and seconds.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False),
               help="Directory for per-video outputs (--csv/--mcap/--plot), named after the "
                    "video's path under FOLDER; created if its parent exists.")
@@ -227,7 +231,7 @@ def _document(entries: list[Entry], results: dict[str, list[VideoResult]],
 @click.option("--dashboard", is_flag=True, help="With --executor dask: serve the Dask dashboard.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar and no results table.")
 @click.pass_context
-def batch(ctx: click.Context, folder: str, labels_path: str, out_dir: str | None,
+def batch(ctx: click.Context, folder: str, labels_path: str | None, out_dir: str | None,
           jobs: int | None, model_names: list[str], tables: dict[str, Any], csv_out: bool,
           mcap_out: bool, plot_out: bool, video_out: bool, junit_path: str | None,
           markdown_path: str | None,
@@ -237,7 +241,8 @@ def batch(ctx: click.Context, folder: str, labels_path: str, out_dir: str | None
     """Run detection over every video under FOLDER and score it against --labels.
 
     Videos are found by extension, recursively, and matched to the labels by file
-    name (or by path under FOLDER). Unlabelled videos are run but not scored;
+    name (or by path under FOLDER). Unlabelled videos are run but not scored
+    (without --labels, every video: the reports then list the regions found);
     labelled videos that are missing, and videos that cannot be decoded, become
     error rows. With --model afvnn,lgmd both models run over one decode of each
     video and the reports put them side by side. Exit 0 when all went well, 1
@@ -253,6 +258,9 @@ def batch(ctx: click.Context, folder: str, labels_path: str, out_dir: str | None
     if resume and not json_path:
         raise click.UsageError("--resume needs --json PATH: the results file of the run "
                                "to continue")
+    if baseline_path and not labels_path:
+        raise click.UsageError("--baseline needs --labels: a regression is a score that "
+                               "drops, and nothing is scored without labels")
     if resume and json_path == STDOUT:
         raise click.UsageError("--resume needs --json PATH, a file to read back, not '-'")
     # --json - prints the document on stdout at the end; the table then goes to stderr.
@@ -281,7 +289,7 @@ def batch(ctx: click.Context, folder: str, labels_path: str, out_dir: str | None
         if resume and json_path and Path(json_path).exists():
             results = reusable(read_json(json_path), list(tasks.values()), settings)
         meta = dict(version=__version__, command=command_line(ctx), folder=str(folder),
-                    labels=str(labels_path), **settings, tolerance=tolerance,
+                    labels=labels_path or "", **settings, tolerance=tolerance,
                     executor=executor, jobs=jobs or os.cpu_count())
 
         def document(final: bool, interrupted: bool = False) -> Document:
@@ -305,12 +313,12 @@ def batch(ctx: click.Context, folder: str, labels_path: str, out_dir: str | None
         with closing(finished), batch_progress(show, runnable) as (frame_progress[0], on_video):
             by_name = {e.name: e for e in entries}
             for done in results.values():
-                warn_clipped(labels_path, by_name[done[0].name].truth, done[0])
+                warn_clipped(labels_path or "", by_name[done[0].name].truth, done[0])
                 on_video(done)
 
             def record(result: list[VideoResult]) -> None:
                 results[result[0].name] = result
-                warn_clipped(labels_path, by_name[result[0].name].truth, result[0])
+                warn_clipped(labels_path or "", by_name[result[0].name].truth, result[0])
                 on_video(result)
                 if json_path:  # what completed so far, for --resume after a crash
                     write_json(document(final=False), json_path)

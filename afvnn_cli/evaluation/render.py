@@ -78,16 +78,48 @@ def _model_cells(video: VideoRecord, result: ModelResult) -> list[str]:
             false_alarm_count(result)]
 
 
+def labelled(doc: Document) -> bool:
+    """Whether any video of ``doc`` has labels (a batch without ``--labels`` has none)."""
+    return any(v.truth is not None for v in doc.videos)
+
+
+def format_times(regions: Iterable[Sequence[int]], fps: float | None) -> str:
+    """:func:`format_regions` in seconds: the ``time_s`` of the CSV's first and last frames.
+
+    ``-`` where the video has no frame rate (an image sequence).
+
+    >>> format_times([(68, 72), (90, 90)], 30.0)
+    '2.27-2.40, 3.00'
+    """
+    if not fps:
+        return "-"
+    parts = [f"{a / fps:.2f}" if a == b else f"{a / fps:.2f}-{b / fps:.2f}" for a, b in regions]
+    return ", ".join(parts) or "none"
+
+
+def _found_cells(video: VideoRecord, result: ModelResult) -> list[str]:
+    """A model's cells where nothing is scored: its regions in frames and in seconds."""
+    if video.status.failed:
+        return [f"{video.status.value}: {video.error}", "-"]
+    return [format_regions(result.detected), format_times(result.detected, video.fps)]
+
+
 def table_rows(doc: Document) -> list[list[str]]:
     """The Table-2-style rows shared by the Markdown report and the terminal table.
 
     The shared columns (video, frames, true regions) come first, then each
-    model's (regions, success, latency, false alarms), model after model.
+    model's (regions, success, latency, false alarms), model after model. Where
+    no video is labelled, each model's regions in frames and in seconds instead.
     """
     rows = []
+    scored = labelled(doc)
     for v in doc.videos:
-        truth = "unlabelled" if v.truth is None else format_regions(v.truth)
         frames = str(v.frames) if v.status is not Status.MISSING else "-"
+        if not scored:
+            rows.append([v.name, frames,
+                         *(c for m in doc.models for c in _found_cells(v, v.models[m]))])
+            continue
+        truth = "unlabelled" if v.truth is None else format_regions(v.truth)
         rows.append([v.name, frames, truth,
                      *(c for m in doc.models for c in _model_cells(v, v.models[m]))])
     return rows
@@ -95,16 +127,20 @@ def table_rows(doc: Document) -> list[list[str]]:
 
 HEADERS = ("video", "frames", "true regions", "detected regions", "success", "latency",
            "false alarms")
+#: The columns where no video is labelled: what each model found, nothing scored.
+FOUND_HEADERS = ("video", "frames", "detected regions", "seconds")
 #: Columns right-aligned in the tables (counts and percentages).
 RIGHT_ALIGNED = ("frames", "success", "false alarms")
 
 
 def headers(doc: Document) -> list[str]:
     """Column titles of :func:`table_rows`: ``AFVNN regions, AFVNN success, ...`` per model."""
+    shared, own = (HEADERS[:3], HEADERS[3:]) if labelled(doc) else (FOUND_HEADERS[:2],
+                                                                     FOUND_HEADERS[2:])
     if len(doc.models) == 1:
-        return list(HEADERS)
-    per_model = ("regions", "success", "latency", "false alarms")
-    return [*HEADERS[:3], *(f"{m.upper()} {h}" for m in doc.models for h in per_model)]
+        return [*shared, *own]
+    per_model = ("regions", *own[1:])
+    return [*shared, *(f"{m.upper()} {h}" for m in doc.models for h in per_model)]
 
 
 def right_aligned(header: str) -> bool:
@@ -113,12 +149,27 @@ def right_aligned(header: str) -> bool:
 
 def totals_lines(doc: Document) -> list[str]:
     """The totals as list items; with several models a block per model, headed by its name."""
+    lines_of = _totals_lines if labelled(doc) else _found_lines
     if len(doc.models) == 1:
-        return _totals_lines(doc, doc.models[0])
+        return lines_of(doc, doc.models[0])
     lines = []
     for m in doc.models:
-        lines += [f"{m.upper()}:", *_totals_lines(doc, m)]
+        lines += [f"{m.upper()}:", *lines_of(doc, m)]
     return lines
+
+
+def _found_lines(doc: Document, model: str) -> list[str]:
+    """The totals where no video is labelled: how many videos alarmed, nothing scored."""
+    ran = [v for v in doc.videos if not v.status.failed]
+    alarmed = [v for v in ran if v.models[model].detected]
+    regions = sum(len(v.models[model].detected) for v in ran)
+    return [f"- videos: {len(ran)} run, {len(alarmed)} with an alarm "
+            f"({_count(regions, 'region')}), {_count(doc.errors, 'error')}; no labels, "
+            "so nothing is scored"]
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}" + ("" if n == 1 else "s")
 
 
 def _totals_lines(doc: Document, model: str) -> list[str]:
@@ -150,10 +201,11 @@ def render_markdown(doc: Document, max_bytes: int | None = None) -> str:
     many) until the UTF-8 text fits; the header and totals are always kept.
     """
     cols = headers(doc)
+    scoring = f"tolerance {doc.tolerance} frames" if labelled(doc) else "no labels: regions found"
     head = [
         f"## afvnn batch: {_cell(doc.folder)}",
         "",
-        f"afvnn {doc.version}, model {','.join(doc.models)}, tolerance {doc.tolerance} frames",
+        f"afvnn {doc.version}, model {','.join(doc.models)}, {scoring}",
         "",
         "| " + " | ".join(cols) + " |",
         "|" + "|".join("---:" if right_aligned(h) else "---" for h in cols) + "|",
@@ -220,7 +272,7 @@ def _cases(video: VideoRecord, result: ModelResult) -> list[tuple[str, str, str 
         return [(f"{name} unlabelled", "skipped", "no labels for this video")]
     truth = video.truth or []
     names = ([f"{name} region {i} ({format_regions([r])})" for i, r in enumerate(truth, 1)]
-             or [f"{name} negative"])
+             or [f"{name} negative" if video.truth is not None else f"{name} unlabelled"])
     if video.status.failed or result.metrics is None:
         return [(n, "error", f"{video.status.value}: {video.error}") for n in names]
     metrics = result.metrics
