@@ -222,6 +222,12 @@ class Params(ParamTable):
     ttc_local_radius: float = _p(
         6.0, "the block cue's neighbourhood: medulla cells either way of the block's centre "
         "of activity", lo=0.5, hi=1000)
+    ttc_coarse_blocks: bool = _p(
+        False, "the block cue (ttc_local_threshold) also over blocks of 16x16 medulla cells "
+        "every 8 (9 on 32x32 cells), with twice ttc_local_radius: an object straight ahead "
+        "images where four 8x8 blocks meet and outgrows the central one at a quarter of "
+        "the view's side, a coarse block holds it whole to half; only where the medulla "
+        "is at least 32 cells a side (a pooled 64x64 retina's 8x8 blocks are half its side)")
     ttc_persist: float = _p(
         0.1, "alarm_rule 'time-to-contact': the cue must hold this long, seconds (at "
         "least 1 frame)", lo=0, hi=10)

@@ -11,7 +11,12 @@ import numpy as np
 import pytest
 from helpers import looming_frames, texture
 
-from afvnn_cli.avcdm.direction import block_centres, local_expansion
+from afvnn_cli.avcdm.direction import (
+    block_centres,
+    coarse_block_count,
+    coarse_block_sums,
+    local_expansion,
+)
 from afvnn_cli.avcdm.looming import (
     NO_CONTACT,
     GrowthRate,
@@ -686,13 +691,22 @@ def test_repeated_frames_hold_the_network() -> None:
     assert np.allclose(twice["medulla_sum"][::2], once["medulla_sum"])
 
 
-def _direct_local_expansion(m2: np.ndarray, M: np.ndarray, radius: float) -> np.ndarray:
+def _coarse_corners(R: int, S: int) -> list[tuple[int, int]]:
+    """Top-left cells of the 16x16 coarse blocks, one every 8 cells, row-major."""
+    return [(r, c) for r in range(0, R - 15, 8) for c in range(0, S - 15, 8)]
+
+
+def _direct_local_expansion(m2: np.ndarray, M: np.ndarray, radius: float,
+                            coarse: bool = False) -> np.ndarray:
     """local_expansion by its definition, one block and one cell at a time."""
     R, S = M.shape
     out = []
-    for r0, c0 in block_centres(R, S):
-        cells = [(r, c) for r in range(int(r0) - 4, int(r0) + 4)
-                 for c in range(int(c0) - 4, int(c0) + 4)]
+    blocks = ([(r + 8, c + 8) for r, c in _coarse_corners(R, S)] if coarse
+              else block_centres(R, S))
+    half = 8 if coarse else 4
+    for r0, c0 in blocks:
+        cells = [(r, c) for r in range(int(r0) - half, int(r0) + half)
+                 for c in range(int(c0) - half, int(c0) + half)]
         mass = sum(M[r, c] for r, c in cells)
         if mass == 0:
             out.append(0.0)
@@ -719,6 +733,24 @@ def test_local_expansion_is_its_definition() -> None:
     got = local_expansion(m2, M, 4.5)
     for i in range(2):
         assert np.allclose(got[i], _direct_local_expansion(m2[i], M[i], 4.5), atol=1e-12)
+    assert got[1, 0] == 0.0 and np.all(np.abs(got) <= 1.0)
+
+
+def test_coarse_blocks_are_their_definition() -> None:
+    rng = np.random.default_rng(6)
+    M = rng.random((2, 32, 48))
+    M[1, :, :20] = 0.0
+    m2 = rng.standard_normal((2, 2, 32, 48))
+    corners = _coarse_corners(32, 48)
+    assert coarse_block_count(32, 48) == len(corners) == 3 * 5
+    sums = coarse_block_sums(M)
+    assert sums.shape == (2, 15)
+    for k, (r, c) in enumerate(corners):
+        assert np.isclose(sums[0, k], M[0, r:r + 16, c:c + 16].sum())
+    got = local_expansion(m2, M, 9.0, coarse=True)
+    for i in range(2):
+        assert np.allclose(got[i], _direct_local_expansion(m2[i], M[i], 9.0, coarse=True),
+                           atol=1e-12)
     assert got[1, 0] == 0.0 and np.all(np.abs(got) <= 1.0)
 
 
@@ -770,3 +802,52 @@ def test_the_block_cue_changes_nothing_while_off() -> None:
     assert AFVNNModel(off).debug_columns == AFVNNModel(moved).debug_columns
     for key in a:
         assert np.array_equal(a[key], b[key]), key
+
+
+def test_coarse_blocks_warn_a_stopped_car_ahead_earlier(tmp_path: Path) -> None:
+    # The approach suite's ego_stopped_car: the car straight ahead images where four 8x8
+    # blocks meet, and outgrows the central offset block while the street's flow keeps the
+    # whole view's slope long (docs/model.md, "Coarse blocks").
+    stream, regions = render("ego-approach", size=(320, 240), frames=90, fps=30.0, seed=1,
+                             speed=10, object_speed=0, object_size=0.9, object_height=1.5)
+    path = tmp_path / "stopped_car.mp4"
+    write_video(path, stream, 30.0, (320, 240))
+    (start, contact), = regions
+    shipped = load_params("forward-camera")
+    assert shipped.ttc_coarse_blocks
+
+    def warning(params: Params) -> int | None:
+        alarm = detect(path, params)["alarm"].to_numpy()
+        hits = np.flatnonzero(alarm[start - 10:contact + 1])
+        return None if len(hits) == 0 else contact - (start - 10 + int(hits[0]))
+
+    assert warning(replace(shipped, ttc_coarse_blocks=False)) == 3
+    assert (warning(shipped) or 0) >= 5
+
+
+def test_coarse_blocks_change_nothing_while_off_or_on_a_pooled_retina() -> None:
+    frames = looming_frames(n=40, contact=36)
+    shipped = load_params("forward-camera")
+    for base in (replace(shipped, ttc_local_threshold=0.0), replace(shipped, width=64, height=64),
+                 replace(shipped, alarm_rule="direction-and-spikes", ttc_local_threshold=0.0)):
+        off = replace(base, ttc_coarse_blocks=False)
+        sized = [cv2.resize(f, (base.width, base.height), interpolation=cv2.INTER_AREA)
+                 for f in frames]
+        a = _run(AFVNNModel(off), sized, 30.0)
+        b = _run(AFVNNModel(replace(off, ttc_coarse_blocks=True)), sized, 30.0)
+        assert a.keys() == b.keys()
+        for key in a:
+            assert np.array_equal(a[key], b[key]), key
+    # Pooled below 28 fps, a 16x16 medulla: its 8x8 blocks are the coarse blocks' size.
+    pooled = _run(AFVNNModel(shipped), frames, 20.0)
+    pooled_off = _run(AFVNNModel(replace(shipped, ttc_coarse_blocks=False)), frames, 20.0)
+    for key in pooled:
+        assert np.array_equal(pooled[key], pooled_off[key]), key
+
+
+def test_coarse_blocks_are_silent_and_finite_on_a_static_scene() -> None:
+    still = [texture(128, 2)] * 30
+    out = _run(AFVNNModel(load_params("forward-camera")), still, 30.0)
+    assert not out["alarm"].any()
+    assert np.all(np.isfinite(out["block_time_to_contact"]))
+    assert np.all(out["block_time_to_contact"] == NO_CONTACT)

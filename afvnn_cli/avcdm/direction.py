@@ -38,6 +38,42 @@ def block_sums(grid: np.ndarray) -> np.ndarray:
     return np.concatenate([plain.reshape(*lead, -1), offset.reshape(*lead, -1)], axis=-1)
 
 
+#: Side and stride, in medulla cells, of the block cue's coarse blocks (ttc_coarse_blocks).
+COARSE_SIDE, COARSE_STRIDE = 16, 8
+
+
+@functools.lru_cache(maxsize=8)
+def _windows(n: int) -> np.ndarray:
+    """0/1 matrix summing ``n`` cells in runs of ``COARSE_SIDE``, one every ``COARSE_STRIDE``."""
+    starts = range(0, n - COARSE_SIDE + 1, COARSE_STRIDE)
+    out = np.zeros((len(starts), n))
+    for i, start in enumerate(starts):
+        out[i, start:start + COARSE_SIDE] = 1.0
+    return out
+
+
+def coarse_block_sums(grid: np.ndarray) -> np.ndarray:
+    """Sum ``(..., R, S)`` cells over 16x16 blocks, one every 8 cells each way (ours).
+
+    Not in the paper: the coarse blocks of the block cue (``ttc_coarse_blocks``),
+    ``((R - 8) / 8) * ((S - 8) / 8)`` of them, row-major (9 on a 32x32 medulla).
+
+    Examples
+    --------
+    >>> grid = np.arange(32 * 32, dtype=float).reshape(32, 32)
+    >>> sums = coarse_block_sums(grid)
+    >>> sums.shape, bool(sums[4] == grid[8:24, 8:24].sum())  # the central block
+    ((9,), True)
+    """
+    *lead, R, S = grid.shape
+    return (_windows(R) @ grid @ _windows(S).T).reshape(*lead, -1)
+
+
+def coarse_block_count(R: int, S: int) -> int:
+    """How many blocks :func:`coarse_block_sums` gives on an ``R x S`` medulla."""
+    return len(_windows(R)) * len(_windows(S))
+
+
 @functools.lru_cache(maxsize=8)
 def block_centres(R: int, S: int) -> np.ndarray:
     """Centres ``(row, col)`` in medulla cells of :func:`block_sums`' blocks, in its order."""
@@ -156,18 +192,22 @@ def expansion_index(X: np.ndarray, centres: np.ndarray) -> np.ndarray:
 
 
 @functools.lru_cache(maxsize=8)
-def _neighbourhoods(R: int, S: int, radius: float) -> tuple[np.ndarray, ...]:
-    """For :func:`local_expansion`: per block of :func:`block_sums`, its cells and the cells
-    that can lie within ``radius`` of a centre inside it.
+def _neighbourhoods(R: int, S: int, radius: float, coarse: bool) -> tuple[np.ndarray, ...]:
+    """For :func:`local_expansion`: per block of :func:`block_sums` (``coarse``: of
+    :func:`coarse_block_sums`), its cells and the cells that can lie within ``radius`` of
+    a centre inside it.
 
     Returns ``(members, rows, cols, near, near_rows, near_cols)``: ``members`` the
     ``(blocks, R * S)`` 0/1 rows of the blocks, ``rows``/``cols`` each cell's position,
     ``near`` ``(blocks, K)`` cell indices padded with ``R * S`` (a cell with no motion,
     placed too far away to count) and their positions.
     """
-    (rp, ro), (cp, co) = _tilings(R), _tilings(S)
-    members = np.concatenate([np.einsum("ir,js->ijrs", rp, cp).reshape(-1, R * S),
-                              np.einsum("ir,js->ijrs", ro, co).reshape(-1, R * S)])
+    if coarse:
+        members = np.einsum("ir,js->ijrs", _windows(R), _windows(S)).reshape(-1, R * S)
+    else:
+        (rp, ro), (cp, co) = _tilings(R), _tilings(S)
+        members = np.concatenate([np.einsum("ir,js->ijrs", rp, cp).reshape(-1, R * S),
+                                  np.einsum("ir,js->ijrs", ro, co).reshape(-1, R * S)])
     rows, cols = np.divmod(np.arange(R * S, dtype=np.float64), S)
     lists = []
     for block in members.astype(bool):
@@ -181,7 +221,8 @@ def _neighbourhoods(R: int, S: int, radius: float) -> tuple[np.ndarray, ...]:
     return members, rows, cols, near, far[0][near], far[1][near]
 
 
-def local_expansion(m2: np.ndarray, M: np.ndarray, radius: float) -> np.ndarray:
+def local_expansion(m2: np.ndarray, M: np.ndarray, radius: float,
+                    coarse: bool = False) -> np.ndarray:
     """How much the medulla's directions point away from each block's own centre (ours).
 
     Not in the paper. An approaching object's image expands about itself, so around it
@@ -202,6 +243,8 @@ def local_expansion(m2: np.ndarray, M: np.ndarray, radius: float) -> np.ndarray:
         Medulla output of Eq. (6), shape ``(B, R, S)``, the weights of the centres.
     radius
         Half-side of the neighbourhood, in medulla cells.
+    coarse
+        For the blocks of :func:`coarse_block_sums` instead.
 
     Returns
     -------
@@ -217,9 +260,12 @@ def local_expansion(m2: np.ndarray, M: np.ndarray, radius: float) -> np.ndarray:
     True
     >>> bool(abs(local_expansion(-m2, M, 6)[0, -5] + 1.0) < 1e-12)  # contraction
     True
+    >>> bool(abs(local_expansion(m2, M, 12, coarse=True)[0, 4] - 1.0) < 1e-12)  # coarse centre
+    True
     """
     B, R, S = M.shape
-    members, rows, cols, near, near_rows, near_cols = _neighbourhoods(R, S, float(radius))
+    members, rows, cols, near, near_rows, near_cols = _neighbourhoods(R, S, float(radius),
+                                                                      coarse)
     weights = M.reshape(B, -1).astype(np.float64)
     mass = weights @ members.T  # (B, blocks)
     safe = np.where(mass > 0, mass, 1.0)

@@ -20,7 +20,13 @@ from collections.abc import Callable
 
 import numpy as np
 
-from afvnn_cli.avcdm.direction import block_sums, local_expansion, medulla_centre
+from afvnn_cli.avcdm.direction import (
+    COARSE_SIDE,
+    block_sums,
+    coarse_block_sums,
+    local_expansion,
+    medulla_centre,
+)
 from afvnn_cli.core.retina import region_means
 
 
@@ -290,6 +296,15 @@ class BlockLooming:
     ``threshold`` seconds, with its sum at least ``level`` and its expansion above
     ``gate``, for ``persist_frames`` frames in a row (not necessarily the same block).
 
+    With ``coarse``, the blocks of :func:`~afvnn_cli.avcdm.direction.coarse_block_sums`
+    count too, 16x16 cells every 8, with their neighbourhood twice ``radius``. An object
+    straight ahead, where a collision course puts it, images where four 8x8 blocks meet,
+    and outgrows the central offset block once it spans a quarter of the view: its edges
+    leave that block, whose sum stops growing where the object's face is uniform, and
+    each plain block holds a corner, whose edges sweep through it one way, as a flow's
+    do. A coarse block holds the image whole until it spans half the view.
+    Their sums are taken per 64 cells, so that one ``floor`` and ``level`` serve both.
+
     Parameters
     ----------
     span, fps, floor
@@ -301,14 +316,17 @@ class BlockLooming:
         must hold over, and the share of the time to contact that is wait enough
         (:class:`Persistence`).
     batch, blocks
-        Streams, and blocks per stream.
+        Streams, and blocks per stream (the coarse ones included).
+    coarse
+        Whether the coarse blocks count.
     """
 
     def __init__(self, *, span: int, fps: float, floor: float, level: float, threshold: float,
                  exponent: float, gate: float, radius: float, expansion_frames: int,
                  persist_frames: int, persist_steps: int, persist_share: float, batch: int,
-                 blocks: int):
+                 blocks: int, coarse: bool = False):
         self.level, self.threshold, self.exponent = level, threshold, exponent
+        self.coarse = coarse
         self.gate, self.radius = gate, radius
         self.batch, self.blocks = batch, blocks
         self.growth = GrowthRate(span, fps, floor, batch * blocks)
@@ -343,10 +361,17 @@ class BlockLooming:
             ``(B,)``: the cue's alarm, and the least time to contact over the blocks
             that pass the level and the expansion gate (:data:`NO_CONTACT` if none).
         """
-        sums = block_sums(M.astype(np.float64))  # (B, blocks)
+        M64 = M.astype(np.float64)
+        sums = block_sums(M64)  # (B, blocks)
+        index = local_expansion(m2, M, self.radius)
+        if self.coarse:
+            sums = np.concatenate([sums, coarse_block_sums(M64) * (64 / COARSE_SIDE ** 2)],
+                                  axis=-1)
+            index = np.concatenate([index, local_expansion(m2, M, 2 * self.radius, True)],
+                                   axis=-1)
         g = (self.growth.step(sums.ravel()) if primed
              else np.zeros(self.batch * self.blocks)).reshape(sums.shape)
-        expansion = self.expansion.step(local_expansion(m2, M, self.radius).ravel())
+        expansion = self.expansion.step(index.ravel())
         outward = expansion.mean(axis=0).reshape(sums.shape) > self.gate
         ttc = np.where((sums >= self.level) & outward, time_to_contact(g, self.exponent),
                        NO_CONTACT)

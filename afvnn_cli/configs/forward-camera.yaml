@@ -141,6 +141,22 @@
 #   clips as shared and 14 versions (a negative fewer in three; ccd_000007 loses a false
 #   alarm 11 frames before its region), suites seeds 1-9 (seed 5's translation-near silenced),
 #   the independent and sensitivity clips, the streets, 20 and 25 fps suites.
+#   ttc_coarse_blocks: true (round 21, by reasoning; no value fitted): the block cue also
+#   reads 16x16-cell blocks every 8 cells, with its radius doubled. An object straight
+#   ahead images where four 8x8 blocks meet and outgrows the central offset block at a
+#   quarter of the view (whose sum then stops growing on a uniform face); each plain block
+#   holds a corner, whose edges sweep through it one way as a flow's do. Real clips as
+#   shared 11/12 (9 -> 10 >= 3 frames early) at 0/12 (the T-bone crossing c38 warned 4
+#   frames early, not at contact; no other alarm moves); suite seeds 1-15 28/28 (28) on
+#   every seed (seeds 5 and 12: 27 before), the negatives alarmed on the same frames; the
+#   stopped car ahead 3-4 -> 4-7 frames at 30 fps; benchmarks/street_obstacles.sh 14/14
+#   (9 -> 14) at 0/12; the near misses, the perturbed real clips and the independent
+#   clips' negatives alarm on exactly the same frames. afvnn tune --repeats 3 (the
+#   script's REPEATS=3): held out 0.899 (0.924, 0.849, 0.924), real 32/36 hit at 0/36
+#   alarmed, suite 82/84 at 6/81, against 0.865, 29/36 at 1/36 without it; no study's fit
+#   on all clips beats this file. Only where the medulla is at least 32 cells a side:
+#   below 28 fps the pooled retina's 8x8 blocks are already half its side, and nothing
+#   changes.
 # Expect the cross-validated figure on footage of your own, not the training one.
 alarm_rule: time-to-contact
 medulla_response: rectified   # |m|: edges of either sign of Eq. (5)'s sum; grows as TTC^-3.5
@@ -165,5 +181,6 @@ ttc_persist_share: 0.25   # ... or a quarter of the time to contact it reads, if
 ttc_local_threshold: 0.5  # s: also alarm on one block's own time to contact ...
 ttc_local_expansion_gate: 0.65  # ... while the directions around it point outward
 ttc_local_radius: 6       # cells either way of the block's centre of activity
+ttc_coarse_blocks: true   # ... and over 16x16-cell blocks, which hold a centred object whole
 gaze_stabilisation: translation  # undo a shaking camera's image shifts before the resize
 black_bars: crop          # crop black bars around the picture before the resize

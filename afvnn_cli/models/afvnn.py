@@ -8,9 +8,11 @@ import numpy as np
 
 from afvnn_cli.avcdm.alarm import AlarmRule, SpikeWindow, collision_alarm, direction_indicator
 from afvnn_cli.avcdm.direction import (
+    COARSE_SIDE,
     DirectionBlocks,
     block_centres,
     border_margin,
+    coarse_block_count,
     expansion_index,
 )
 from afvnn_cli.avcdm.looming import (
@@ -155,6 +157,9 @@ class AFVNNModel:
         R, S = retina.height // 4, retina.width // 4
         # The floor and level are the whole view's; an 8x8-cell block holds 64 of its cells.
         share = 64 / (R * S)
+        # Coarse blocks where an 8x8 block is under half the view's side: on a pooled
+        # 64x64 retina's 16x16 cells the 8x8 blocks already are that size.
+        coarse = P.ttc_coarse_blocks and min(R, S) >= 2 * COARSE_SIDE
         return BlockLooming(
             span=span, fps=fps, floor=self._floor * share, level=P.ttc_min_level * share,
             threshold=P.ttc_local_threshold, exponent=P.ttc_exponent,
@@ -163,7 +168,8 @@ class AFVNNModel:
             persist_frames=window_frames(P.ttc_persist, fps),
             persist_steps=P.ttc_persist_steps, persist_share=P.ttc_persist_share,
             batch=self.batch,
-            blocks=len(block_centres(R, S)))
+            blocks=len(block_centres(R, S)) + (coarse_block_count(R, S) if coarse else 0),
+            coarse=coarse)
 
     def step(self, frames: np.ndarray) -> dict[str, np.ndarray]:
         """One frame per stream, ``(B, H, W)``, to the record of each stream."""
