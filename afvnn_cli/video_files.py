@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import re
+import shlex
 from pathlib import Path
 
 from afvnn_cli.errors import VideoError
@@ -63,7 +64,8 @@ def check_video_file(source: str) -> None:
             return  # OpenCV expands it; no matching file: "cannot open video"
         raise VideoError(f"video not found: {source}")
     if path.is_dir():
-        raise VideoError(f"is a directory, not a video: {source}")
+        raise VideoError(f"is a directory, not a video: {source} (for every video in it: "
+                         f"afvnn batch {shlex.quote(source)})")
     if not os.access(path, os.R_OK):
         raise VideoError(f"cannot read video (permission denied): {source}")
     kind = still_image_kind(path)

@@ -82,7 +82,8 @@ def test_missing_path(tmp_path: Path) -> None:
 
 def test_directory_given_as_video(tmp_path: Path) -> None:
     assert error_line(invoke("detect", str(tmp_path)), 2) == (
-        f"is a directory, not a video: {tmp_path}")
+        f"is a directory, not a video: {tmp_path} (for every video in it: afvnn batch "
+        f"{tmp_path})")
 
 
 def test_unreadable_video(clip: Path, monkeypatch: pytest.MonkeyPatch) -> None:
