@@ -9,14 +9,20 @@ import numpy as np
 from afvnn_cli.core.shunting import shunting_step
 
 
+def _runs(n: int, side: int, first: int = 0, end: int | None = None) -> np.ndarray:
+    """0/1 matrix summing ``n`` cells in runs of ``side``, one every 8 cells from ``first``,
+    each ending by ``end`` (default ``n``)."""
+    starts = range(first, (n if end is None else end) - side + 1, 8)
+    out = np.zeros((len(starts), n))
+    for i, start in enumerate(starts):
+        out[i, start:start + side] = 1.0
+    return out
+
+
 @functools.lru_cache(maxsize=8)
 def _tilings(n: int) -> tuple[np.ndarray, np.ndarray]:
     """0/1 matrices summing ``n`` cells in runs of 8: the plain and the offset-by-4 tiling."""
-    plain = np.kron(np.eye(n // 8), np.ones(8))
-    offset = np.zeros(((n - 8) // 8, n))
-    for i in range(offset.shape[0]):
-        offset[i, 4 + 8 * i:12 + 8 * i] = 1.0
-    return plain, offset
+    return _runs(n, 8), _runs(n, 8, first=4, end=n - 4)
 
 
 def block_sums(grid: np.ndarray) -> np.ndarray:
@@ -38,18 +44,14 @@ def block_sums(grid: np.ndarray) -> np.ndarray:
     return np.concatenate([plain.reshape(*lead, -1), offset.reshape(*lead, -1)], axis=-1)
 
 
-#: Side and stride, in medulla cells, of the block cue's coarse blocks (ttc_coarse_blocks).
-COARSE_SIDE, COARSE_STRIDE = 16, 8
+#: Side, in medulla cells, of the block cue's coarse blocks (ttc_coarse_blocks), one every 8.
+COARSE_SIDE = 16
 
 
 @functools.lru_cache(maxsize=8)
 def _windows(n: int) -> np.ndarray:
-    """0/1 matrix summing ``n`` cells in runs of ``COARSE_SIDE``, one every ``COARSE_STRIDE``."""
-    starts = range(0, n - COARSE_SIDE + 1, COARSE_STRIDE)
-    out = np.zeros((len(starts), n))
-    for i, start in enumerate(starts):
-        out[i, start:start + COARSE_SIDE] = 1.0
-    return out
+    """0/1 matrix summing ``n`` cells in runs of ``COARSE_SIDE``, one every 8 cells."""
+    return _runs(n, COARSE_SIDE)
 
 
 def coarse_block_sums(grid: np.ndarray) -> np.ndarray:

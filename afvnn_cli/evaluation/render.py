@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 import re
 import xml.etree.ElementTree as ET
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 
 from afvnn_cli.atomic import atomic_write
@@ -24,13 +24,16 @@ STEP_SUMMARY_LIMIT = 1024 * 1024 - 1024
 
 # --- text helpers --------------------------------------------------------------------------
 
-def format_regions(regions: Iterable[Sequence[int]]) -> str:
+def format_regions(regions: Iterable[Sequence[int]],
+                   label: Callable[[int], str] = str) -> str:
     """``12-25, 27-52`` (single frames as ``31``); ``none`` for no region.
+
+    ``label`` writes a frame (its index by default).
 
     >>> format_regions([(12, 25), (31, 31)])
     '12-25, 31'
     """
-    parts = [f"{a}" if a == b else f"{a}-{b}" for a, b in regions]
+    parts = [label(a) if a == b else f"{label(a)}-{label(b)}" for a, b in regions]
     return ", ".join(parts) or "none"
 
 
@@ -93,8 +96,7 @@ def format_times(regions: Iterable[Sequence[int]], fps: float | None) -> str:
     """
     if not fps:
         return "-"
-    parts = [f"{a / fps:.2f}" if a == b else f"{a / fps:.2f}-{b / fps:.2f}" for a, b in regions]
-    return ", ".join(parts) or "none"
+    return format_regions(regions, lambda frame: f"{frame / fps:.2f}")
 
 
 def _found_cells(video: VideoRecord, result: ModelResult) -> list[str]:
