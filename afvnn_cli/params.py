@@ -191,6 +191,12 @@ class Params(ParamTable):
         "and moves toward that edge fast enough to leave before the time to contact read "
         "(an object passing by leaves the view before it would arrive; one on a collision "
         "course keeps its bearing); 0 switches the gate off", lo=0, hi=0.5, hi_open=True)
+    ttc_entering_gate: float = _p(
+        0.0, "alarm_rule 'time-to-contact': no alarm while the growth window holds a frame "
+        "on which the centre of the medulla's activity lay within this fraction of the side "
+        "from an edge of the medulla's view (an object coming into the view across its edge "
+        "grows as more of it comes in, not as it nears); 0 switches the gate off", lo=0,
+        hi=0.5, hi_open=True)
     ttc_flicker_gate: float = _p(
         0.0, "alarm_rule 'time-to-contact': no alarm while the growth window holds a frame "
         "that brightened or darkened every region of the view (a 4x4 grid) by more than this "

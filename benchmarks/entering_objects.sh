@@ -5,6 +5,9 @@
 # walker; seed 3) and counts the clips each configuration alarms on. About 1 min here.
 #
 #   benchmarks/entering_objects.sh [OUTDIR]        (default /tmp/afvnn-entering)
+#
+# Environment: FPS, the clips' frame rate (default: afvnn synth's 25, where the pooled
+# retina runs; 30 for the full one).
 set -euo pipefail
 
 out=${1:-/tmp/afvnn-entering}
@@ -14,7 +17,7 @@ for r in 0.1 0.18 0.3; do
   for speed in 0.01 0.02 0.04; do
     for dir in 0 90; do
       for bg in texture uniform; do
-        afvnn synth "$out/clips" -s translation-near --name "tn_${r}_${speed}_${dir}_${bg}" \
+        afvnn synth "$out/clips" ${FPS:+--fps "$FPS"} -s translation-near --name "tn_${r}_${speed}_${dir}_${bg}" \
           --seed 3 --set radius=$r --set speed=$speed --set direction=$dir \
           --set background=$bg --quiet
       done
@@ -22,9 +25,9 @@ for r in 0.1 0.18 0.3; do
   done
 done
 for r in 0.05 0.1; do
-  afvnn synth "$out/clips" -s translation-far --name "tf_$r" --seed 3 --set radius=$r --quiet
+  afvnn synth "$out/clips" ${FPS:+--fps "$FPS"} -s translation-far --name "tf_$r" --seed 3 --set radius=$r --quiet
 done
-afvnn synth "$out/clips" -s crossing-walker --name cw_fast --seed 3 --set speed=0.012 --quiet
+afvnn synth "$out/clips" ${FPS:+--fps "$FPS"} -s crossing-walker --name cw_fast --seed 3 --set speed=0.012 --quiet
 
 for config in "--params table1" "--params forward-camera" "--model lgmd"; do
   name=$(echo "$config" | tr -d ' -' | sed 's/params//; s/model//')

@@ -19,6 +19,7 @@ from afvnn_cli.avcdm.direction import (
 )
 from afvnn_cli.avcdm.looming import (
     NO_CONTACT,
+    EnteringView,
     GrowthRate,
     LeavingView,
     Persistence,
@@ -219,14 +220,15 @@ def _at_retina_size(stream: Iterable[np.ndarray]) -> list[np.ndarray]:
 def test_the_leaving_gate_silences_a_near_miss_that_passes_wide() -> None:
     # A disc passing 10 radii beside the lens: its image drifts outward ever faster, and
     # the correlators read the rising speed as growth (frames ~48-53) just before the
-    # image leaves the medulla's view (docs/model.md, round 18).
-    shipped = load_params("forward-camera")
+    # image leaves the medulla's view (docs/model.md, round 18). Then the image is at the
+    # edge, which the entering gate refuses as well: this is the leaving gate alone.
+    base = replace(load_params("forward-camera"), ttc_entering_gate=0.0)
     stream, _ = render("ttc-near-miss", size=(320, 240), frames=90, fps=30.0, seed=1,
                        offset=10.0)
     miss = _at_retina_size(stream)
-    ungated = _run(AFVNNModel(replace(shipped, ttc_leaving_gate=0.0)), miss, 30.0)
+    ungated = _run(AFVNNModel(replace(base, ttc_leaving_gate=0.0)), miss, 30.0)
     assert ungated["alarm"].any()
-    gated = _run(AFVNNModel(replace(shipped, ttc_leaving_gate=0.15)), miss, 30.0)
+    gated = _run(AFVNNModel(replace(base, ttc_leaving_gate=0.15)), miss, 30.0)
     assert not gated["alarm"].any()
     leaving = gated["time_to_leave"][ungated["alarm"] > 0]
     assert (leaving < gated["time_to_contact"][ungated["alarm"] > 0]).any()
@@ -262,6 +264,54 @@ def test_leaving_view_needs_a_centre_moving_out_near_an_edge() -> None:
     M[1:, 5, 9] = 1.0  # both at the right edge; only stream 2 came fast from inside
     t = leaving.step(M)
     assert np.isinf(t[:2]).all() and 0 < t[2] < 0.2
+
+
+def test_entering_view_needs_the_growth_window_clear_of_the_edges() -> None:
+    entering = EnteringView(span=3, margin=0.15, batch=3)
+    M = np.zeros((3, 10, 10))
+    clear = []
+    for col in (0, 3, 4, 5, 5):
+        M[:] = 0.0
+        M[0, 5, col] = 1.0  # comes in at the left edge, then moves inward
+        M[1, 5, 5] = 1.0  # in the middle throughout
+        clear.append(entering.step(M))  # stream 2: no activity at all
+    # Stream 0 is clear once the edge frame has left the 3-frame window: the fourth frame.
+    assert [bool(c[0]) for c in clear] == [False, False, False, True, True]
+    assert all(c[1] and c[2] for c in clear)
+    # The margin is a fraction of the side on either axis: 0.85 of the way down is an edge.
+    M[:] = 0.0
+    M[:, 9, 5] = 1.0
+    assert not entering.step(M).any()
+
+
+@pytest.mark.parametrize("radius", [0.1, 0.18])
+def test_the_entering_gate_silences_an_object_coming_into_a_textured_view(radius: float) -> None:
+    # A disc sweeping into a still textured view at 5 px a frame of the retina, at 30 fps:
+    # its sum M grows over the four or five steps it takes to come in, too evenly for the
+    # onset gate, and the log slope still reads that growth once the leaving gate (which
+    # the jump of the centre to the edge sets off) has let go (docs/evaluation.md).
+    shipped = load_params("forward-camera")
+    assert shipped.ttc_entering_gate == 0.15
+    stream, _ = render("translation-near", size=(256, 256), frames=80, fps=30.0, seed=3,
+                       radius=radius, speed=0.04)
+    entering = _at_retina_size(stream)
+    ungated = _run(AFVNNModel(replace(shipped, ttc_entering_gate=0.0)), entering, 30.0)
+    assert ungated["alarm"].any()
+    assert not _run(AFVNNModel(shipped), entering, 30.0)["alarm"].any()
+
+
+@pytest.mark.parametrize("centre", [(0.5, 0.5), (0.25, 0.35)])
+def test_the_entering_gate_keeps_an_approach(centre: tuple[float, float]) -> None:
+    # An approach grows where it is, inside the view: every alarm the same, gate or not.
+    shipped = load_params("forward-camera")
+    stream, regions = render("ttc-looming", size=(320, 240), frames=90, fps=30.0, seed=1,
+                             cx=centre[0], cy=centre[1])
+    approach = _at_retina_size(stream)
+    gated = _run(AFVNNModel(shipped), approach, 30.0)["alarm"]
+    ungated = _run(AFVNNModel(replace(shipped, ttc_entering_gate=0.0)), approach, 30.0)["alarm"]
+    assert np.array_equal(gated, ungated)
+    first = np.flatnonzero(gated)
+    assert len(first) and first[0] <= regions[0][1] - 3
 
 
 def test_the_flicker_gate_refuses_a_brightness_step() -> None:
@@ -306,9 +356,9 @@ def test_the_onset_gate_refuses_an_object_entering_the_view(tmp_path: Path) -> N
     write_video(path, stream, 30.0, (256, 256))
     shipped = load_params("forward-camera")
     assert shipped.ttc_onset_gate == 20.0
-    # The entry's activity leaps to the edge, which the leaving gate refuses as well:
-    # this is the onset gate alone.
-    alone = replace(shipped, ttc_leaving_gate=0.0)
+    # The entry's activity leaps to the edge, which the leaving and entering gates refuse
+    # as well: this is the onset gate alone.
+    alone = replace(shipped, ttc_leaving_gate=0.0, ttc_entering_gate=0.0)
     ungated = replace(alone, ttc_onset_gate=0.0)
     assert np.flatnonzero(detect(path, ungated)["alarm"]).tolist() == [12, 13, 14, 15, 16, 17]
     assert not detect(path, alone)["alarm"].any()

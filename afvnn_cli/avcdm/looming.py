@@ -256,6 +256,41 @@ class RecentValues:
         return self._values[:self._seen]
 
 
+class EnteringView:
+    """Whether the medulla's activity has kept clear of the view's edges (ours).
+
+    An object that comes into the view across its edge raises ``sum M`` as more of it
+    comes in, not as it nears: over the network steps of its entry the sum grows as
+    steeply as an approach's, and the log slope reads a time to contact of 0.1-0.3 s
+    that no onset gate sees when the entry takes more than one step. While it enters,
+    the centre of activity (:func:`~afvnn_cli.avcdm.direction.medulla_centre`) lies at
+    that edge. So a growth slope counts only once the centre has lain at least
+    ``margin`` of the side from every edge on each of the last ``span`` frames, the
+    frames the slope spans; a frame with no activity at all keeps that clear.
+
+    Examples
+    --------
+    >>> entering = EnteringView(span=2, margin=0.15)
+    >>> M = np.zeros((1, 10, 10))
+    >>> clear = []
+    >>> for col in (0, 3, 4):  # the activity comes in at the left edge, then moves in
+    ...     M[:] = 0; M[0, 5, col] = 1.0
+    ...     clear.append(bool(entering.step(M)[0]))
+    >>> clear  # the first two frames' window holds the edge
+    [False, False, True]
+    """
+
+    def __init__(self, span: int, margin: float, batch: int = 1):
+        self.margin = margin
+        self._recent = RecentValues(span, batch)
+
+    def step(self, M: np.ndarray) -> np.ndarray:
+        """Feed the medulla output ``(B, R, S)``; ``(B,)``: True where the window is clear."""
+        c, total = medulla_centre(M)
+        at_edge = (np.abs(c).max(axis=-1) > 0.5 - self.margin) & (total > 0)
+        return ~self._recent.step(at_edge).any(axis=0)
+
+
 class ViewChange:
     """The largest change of the whole view over the last ``span`` frames, per stream.
 

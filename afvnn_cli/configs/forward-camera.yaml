@@ -157,6 +157,18 @@
 #   on all clips beats this file. Only where the medulla is at least 32 cells a side:
 #   below 28 fps the pooled retina's 8x8 blocks are already half its side, and nothing
 #   changes.
+#   ttc_entering_gate: 0.15 (round 22, by reasoning; the leaving gate's band): no alarm
+#   while the growth window holds a frame on which the medulla's centre of activity lay in
+#   the outer 0.15 of the side. An object coming into a still view across its edge raises
+#   sum M as more of it comes in, over 4-5 network steps at 30 fps, too evenly for the onset
+#   gate; the leaving gate, set off by the centre's jump to that edge, lets go before the
+#   growth has left the slope's window. The 39 entering objects of
+#   benchmarks/entering_objects.sh: 6/39 alarmed -> 0/39 at 30 fps, 2/39 -> 0/39 at 25.
+#   Every alarmed frame the same on the real clips as shared and 6 perturbed versions (a
+#   negative's alarm fewer in two), suite seeds 1-10 (550 clips), the 26 streets, the 42
+#   near misses; the sensitivity and independent clips warned the same (one crossing disc
+#   fewer alarmed). Replayed, 0.1 silences the same six and 0.2 takes the only alarms of
+#   two real collisions (the tunnel, tc22).
 # Expect the cross-validated figure on footage of your own, not the training one.
 alarm_rule: time-to-contact
 medulla_response: rectified   # |m|: edges of either sign of Eq. (5)'s sum; grows as TTC^-3.5
@@ -174,6 +186,7 @@ ttc_expansion_window: 0.1 # s: ... on balance over the last 0.1 s, not in one fr
 ttc_flicker_gate: 0.15    # no alarm across a step of every region's brightness (a flicker)
 ttc_onset_gate: 20        # no alarm across a 20-fold rise of sum M in one step (an onset)
 ttc_leaving_gate: 0.15    # no alarm on an image about to leave the view before contact
+ttc_entering_gate: 0.15   # ... nor on one that came in across the view's edge in the last 0.3 s
 ttc_cut_gate: 0.4         # no approach begins across a cut to another shot
 ttc_persist: 0.1          # s the cue must hold
 ttc_persist_steps: 2      # ... over 2 network steps: a frame the clock holds repeats one

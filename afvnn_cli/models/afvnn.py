@@ -18,6 +18,7 @@ from afvnn_cli.avcdm.direction import (
 from afvnn_cli.avcdm.looming import (
     NO_CONTACT,
     BlockLooming,
+    EnteringView,
     GrowthRate,
     LeavingView,
     Persistence,
@@ -144,6 +145,8 @@ class AFVNNModel:
         self.cuts = ViewChange(layout_change, LAYOUT_GRID, span, self.batch)
         self.leaving = (LeavingView(span, fps, P.ttc_leaving_gate, self.batch)
                         if P.ttc_leaving_gate > 0 else None)
+        self.entering = (EnteringView(span, P.ttc_entering_gate, self.batch)
+                         if P.ttc_entering_gate > 0 else None)
         self.recent_expansion = RecentValues(window_frames(P.ttc_expansion_window, fps),
                                              self.batch)
         self.persistence = Persistence(window_frames(P.ttc_persist, fps), self.batch,
@@ -243,7 +246,8 @@ class AFVNNModel:
         """The time-to-contact cue's alarm (ours), and its per-frame records in column order.
 
         The whole view's cue and the block cue, each through the gates that refuse a
-        brightness step, an onset and, at its beginning, a cut (docs/model.md).
+        brightness step, an onset, an entry into the view and, at its beginning, a cut
+        (docs/model.md).
         """
         P = self.params
         # The network's priming zeros are no measurement: a log slope across them
@@ -264,6 +268,9 @@ class AFVNNModel:
                   if P.ttc_flicker_gate > 0 else np.ones(self.batch, dtype=bool))
         if P.ttc_onset_gate > 0:
             steady &= self.growth.largest_step() <= np.log(P.ttc_onset_gate)
+        # Nor across an image's entry into the view (ttc_entering_gate).
+        if self.entering is not None:
+            steady &= self.entering.step(out.medulla)
         # A cut cannot begin an approach; one seen before it goes on (ttc_cut_gate).
         unbroken = (self.cuts.step(frames) <= P.ttc_cut_gate
                     if P.ttc_cut_gate > 0 else None)
