@@ -288,7 +288,7 @@ class EnteringView:
         """Feed the medulla output ``(B, R, S)``; ``(B,)``: True where the window is clear."""
         c, total = medulla_centre(M)
         at_edge = (np.abs(c).max(axis=-1) > 0.5 - self.margin) & (total > 0)
-        return ~self._recent.step(at_edge).any(axis=0)
+        return np.logical_not(self._recent.step(at_edge).any(axis=0))
 
 
 class ViewChange:
