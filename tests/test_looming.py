@@ -16,6 +16,7 @@ from afvnn_cli.avcdm.direction import (
     coarse_block_count,
     coarse_block_sums,
     local_expansion,
+    medulla_centre,
 )
 from afvnn_cli.avcdm.looming import (
     NO_CONTACT,
@@ -257,12 +258,12 @@ def test_leaving_view_needs_a_centre_moving_out_near_an_edge() -> None:
         M[0, 5, col] = 1.0  # at the right edge, moving in
         M[1, 5, 9] = 1.0  # held at the edge
         M[2, 5, 2 + frame] = 1.0  # moving out fast, but in the middle
-        times.append(leaving.step(M))
+        times.append(leaving.step(*medulla_centre(M)))
     assert np.isinf(np.array(times)).all()
     M[:] = 0.0
     M[0, 5, 6] = 1.0  # further in
     M[1:, 5, 9] = 1.0  # both at the right edge; only stream 2 came fast from inside
-    t = leaving.step(M)
+    t = leaving.step(*medulla_centre(M))
     assert np.isinf(t[:2]).all() and 0 < t[2] < 0.2
 
 
@@ -274,14 +275,14 @@ def test_entering_view_needs_the_growth_window_clear_of_the_edges() -> None:
         M[:] = 0.0
         M[0, 5, col] = 1.0  # comes in at the left edge, then moves inward
         M[1, 5, 5] = 1.0  # in the middle throughout
-        clear.append(entering.step(M))  # stream 2: no activity at all
+        clear.append(entering.step(*medulla_centre(M)))  # stream 2: no activity at all
     # Stream 0 is clear once the edge frame has left the 3-frame window: the fourth frame.
     assert [bool(c[0]) for c in clear] == [False, False, False, True, True]
     assert all(c[1] and c[2] for c in clear)
     # The margin is a fraction of the side on either axis: 0.85 of the way down is an edge.
     M[:] = 0.0
     M[:, 9, 5] = 1.0
-    assert not entering.step(M).any()
+    assert not entering.step(*medulla_centre(M)).any()
 
 
 @pytest.mark.parametrize("radius", [0.1, 0.18])

@@ -25,7 +25,6 @@ from afvnn_cli.avcdm.direction import (
     block_sums,
     coarse_block_sums,
     local_expansion,
-    medulla_centre,
 )
 from afvnn_cli.core.retina import region_means
 
@@ -137,12 +136,13 @@ class LeavingView:
 
     Examples
     --------
+    >>> from afvnn_cli.avcdm.direction import medulla_centre
     >>> leaving = LeavingView(span=2, fps=10.0, margin=0.15)
     >>> M = np.zeros((1, 10, 10))
     >>> times = []
     >>> for col in (7, 8, 9):  # the activity steps a tenth of the side outward a frame
     ...     M[:] = 0; M[0, 5, col] = 1.0
-    ...     times.append(round(float(leaving.step(M)[0]), 3))
+    ...     times.append(round(float(leaving.step(*medulla_centre(M))[0]), 3))
     >>> times  # the centre 0.25, 0.35, 0.45 of the side out, at 1 side a second
     [inf, inf, 0.05]
     """
@@ -151,9 +151,10 @@ class LeavingView:
         self.margin = margin
         self._centres = Slope(span, fps, (batch, 2))
 
-    def step(self, M: np.ndarray) -> np.ndarray:
-        """Feed the medulla output ``(B, R, S)``; seconds to leave the view, ``(B,)``."""
-        c, total = medulla_centre(M)
+    def step(self, c: np.ndarray, total: np.ndarray) -> np.ndarray:
+        """Feed the centre of activity ``(B, 2)`` and its total ``(B,)``, as
+        :func:`~afvnn_cli.avcdm.direction.medulla_centre` gives them; seconds to leave the
+        view, ``(B,)``."""
         now = np.where((total > 0)[:, None], c, self._centres.values[-1])
         velocity = self._centres.step(now)
         if not self._centres.full:
@@ -270,12 +271,13 @@ class EnteringView:
 
     Examples
     --------
+    >>> from afvnn_cli.avcdm.direction import medulla_centre
     >>> entering = EnteringView(span=2, margin=0.15)
     >>> M = np.zeros((1, 10, 10))
     >>> clear = []
     >>> for col in (0, 3, 4):  # the activity comes in at the left edge, then moves in
     ...     M[:] = 0; M[0, 5, col] = 1.0
-    ...     clear.append(bool(entering.step(M)[0]))
+    ...     clear.append(bool(entering.step(*medulla_centre(M))[0]))
     >>> clear  # the first two frames' window holds the edge
     [False, False, True]
     """
@@ -284,9 +286,9 @@ class EnteringView:
         self.margin = margin
         self._recent = RecentValues(span, batch)
 
-    def step(self, M: np.ndarray) -> np.ndarray:
-        """Feed the medulla output ``(B, R, S)``; ``(B,)``: True where the window is clear."""
-        c, total = medulla_centre(M)
+    def step(self, c: np.ndarray, total: np.ndarray) -> np.ndarray:
+        """Feed the centre of activity ``(B, 2)`` and its total ``(B,)``, as for
+        :class:`LeavingView`; ``(B,)``: True where the window is clear."""
         at_edge = (np.abs(c).max(axis=-1) > 0.5 - self.margin) & (total > 0)
         return np.logical_not(self._recent.step(at_edge).any(axis=0))
 

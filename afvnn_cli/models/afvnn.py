@@ -14,6 +14,7 @@ from afvnn_cli.avcdm.direction import (
     border_margin,
     coarse_block_count,
     expansion_index,
+    medulla_centre,
 )
 from afvnn_cli.avcdm.looming import (
     NO_CONTACT,
@@ -257,8 +258,12 @@ class AFVNNModel:
         ttc = time_to_contact(g, P.ttc_exponent)
         i_t = ((ttc <= P.ttc_threshold) & (out.medulla_sum >= P.ttc_min_level)
                & (self._expansion(expansion) > P.ttc_expansion_gate))
+        # Both edge gates read the one centre of activity.
+        edges = (medulla_centre(out.medulla)
+                 if self.leaving is not None or self.entering is not None else None)
         # An image must arrive before it leaves the view (ttc_leaving_gate).
-        leave = self.leaving.step(out.medulla) if self.leaving is not None else None
+        leave = (self.leaving.step(*edges)
+                 if self.leaving is not None and edges is not None else None)
         if leave is not None:
             i_t &= ttc <= leave
         if P.ttc_border_gate > 0:
@@ -269,8 +274,8 @@ class AFVNNModel:
         if P.ttc_onset_gate > 0:
             steady &= self.growth.largest_step() <= np.log(P.ttc_onset_gate)
         # Nor across an image's entry into the view (ttc_entering_gate).
-        if self.entering is not None:
-            steady &= self.entering.step(out.medulla)
+        if self.entering is not None and edges is not None:
+            steady &= self.entering.step(*edges)
         # A cut cannot begin an approach; one seen before it goes on (ttc_cut_gate).
         unbroken = (self.cuts.step(frames) <= P.ttc_cut_gate
                     if P.ttc_cut_gate > 0 else None)
