@@ -197,6 +197,11 @@ class Params(ParamTable):
         "from an edge of the medulla's view (an object coming into the view across its edge "
         "grows as more of it comes in, not as it nears); 0 switches the gate off", lo=0,
         hi=0.5, hi_open=True)
+    ttc_falling_gate: bool = _p(
+        False, "alarm_rule 'time-to-contact': no alarm of the whole view's cue while sum M "
+        "has fallen over the last half of growth_window and risen on none of its frames (a "
+        "loom's sum rises to contact; a least-squares slope still reads a rise for half its "
+        "span after the sum turned down, as on each stride of a walker)")
     ttc_flicker_gate: float = _p(
         0.0, "alarm_rule 'time-to-contact': no alarm while the growth window holds a frame "
         "that brightened or darkened every region of the view (a 4x4 grid) by more than this "

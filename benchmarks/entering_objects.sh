@@ -7,10 +7,12 @@
 #   benchmarks/entering_objects.sh [OUTDIR]        (default /tmp/afvnn-entering)
 #
 # Environment: FPS, the clips' frame rate (default: afvnn synth's 25, where the pooled
-# retina runs; 30 for the full one).
+# retina runs; 30 for the full one); CONFIGS, the batch options of each configuration,
+# ';'-separated (default the paper's table, forward-camera, LGMD).
 set -euo pipefail
 
 out=${1:-/tmp/afvnn-entering}
+IFS=';' read -r -a configs <<< "${CONFIGS:---params table1;--params forward-camera;--model lgmd}"
 rm -rf "$out/clips"
 mkdir -p "$out/clips"
 for r in 0.1 0.18 0.3; do
@@ -29,8 +31,9 @@ for r in 0.05 0.1; do
 done
 afvnn synth "$out/clips" ${FPS:+--fps "$FPS"} -s crossing-walker --name cw_fast --seed 3 --set speed=0.012 --quiet
 
-for config in "--params table1" "--params forward-camera" "--model lgmd"; do
+for config in "${configs[@]}"; do
   name=$(echo "$config" | tr -d ' -' | sed 's/params//; s/model//')
+  # shellcheck disable=SC2086  # a configuration holds several words on purpose
   afvnn batch "$out/clips" --labels "$out/clips/labels.csv" $config --quiet \
     --json "$out/$name.json" > /dev/null
   python - "$out/$name.json" "$config" <<'PY'

@@ -315,6 +315,61 @@ def test_the_entering_gate_keeps_an_approach(centre: tuple[float, float]) -> Non
     assert len(first) and first[0] <= regions[0][1] - 3
 
 
+def test_falling_needs_a_fall_over_every_frame_held_frames_neither_rise_nor_fall() -> None:
+    g = GrowthRate(span=10, fps=30.0, floor=1e-12)
+    falling = []
+    # A rise, then falls at every other frame with the sum held between (a 15 fps clock
+    # in a 30 fps stream), then a rise again.
+    for value in (1.0, 2.0, 4.0, 3.0, 3.0, 2.0, 2.0, 1.0, 1.5, 1.2):
+        g.step(np.array([value]))
+        falling.append(bool(g.falling(4)[0]))
+    # 4 -> 3 -> 3 -> 2 -> 2 fell over the 4 frames after the peak; so did 3 ... 1; the
+    # rise to 1.5 breaks it, and a frame held after a peak is no fall either.
+    assert falling == [False] * 6 + [True, True, False, False]
+    held = GrowthRate(span=10, fps=30.0, floor=1e-12)
+    for value in (3.0, 3.0, 3.0, 3.0, 3.0):
+        held.step(np.array([value]))
+    assert not held.falling(4).any()
+
+
+@pytest.mark.parametrize(("fps", "frames"), [(30.0, 4), (25.0, 4), (20.0, 3), (15.0, 2),
+                                             (10.0, 1)])
+def test_the_falling_gate_reads_half_the_growth_window(fps: float, frames: int) -> None:
+    # A least-squares slope crosses zero half its span after a symmetric peak: that half
+    # is the gate's window, whatever the frame rate.
+    model = AFVNNModel(load_params("forward-camera"))
+    model.set_frame_rate(fps)
+    assert model._falling_frames == frames
+
+
+def test_the_falling_gate_refuses_a_walkers_stride(tmp_path: Path) -> None:
+    # A figure walking across a still view at 25 fps: each stride swings sum M up and
+    # down (0.06 -> 0.44 -> 0.28 over frames 68-76), and the slope over 0.3 s still reads
+    # the stride's rise as a time to contact of 0.6-0.8 s at frame 76, four frames after
+    # the sum turned down (docs/model.md, ttc_falling_gate).
+    stream, _ = render("crossing-walker", size=(256, 256), frames=80, fps=25.0, seed=2)
+    path = tmp_path / "walker.mp4"
+    write_video(path, stream, 25.0, (256, 256))
+    shipped = load_params("forward-camera")
+    assert shipped.ttc_falling_gate
+    ungated = run(path, replace(shipped, ttc_falling_gate=False)).table
+    assert np.flatnonzero(ungated["alarm"]).tolist() == [76]
+    assert (np.diff(ungated["medulla_sum"][72:77]) < 0).all()
+    assert not detect(path, shipped)["alarm"].any()
+
+
+@pytest.mark.parametrize("fps", [25.0, 30.0])
+def test_the_falling_gate_keeps_an_approach(fps: float) -> None:
+    # A loom's sum rises to contact: every alarm the same, gate or not.
+    shipped = load_params("forward-camera")
+    loom = looming_frames(n=40, contact=36)
+    gated = _run(AFVNNModel(shipped), loom, fps)["alarm"]
+    ungated = _run(AFVNNModel(replace(shipped, ttc_falling_gate=False)), loom, fps)["alarm"]
+    assert np.array_equal(gated, ungated)
+    assert np.flatnonzero(gated)[0] <= 36 - 3
+    assert not Params().ttc_falling_gate  # the paper's table leaves it off
+
+
 def test_the_flicker_gate_refuses_a_brightness_step() -> None:
     # A still texture whose brightness steps every 10 frames: sum M jumps at each step,
     # and the log slope across the jump reads as an approach (here on frames 12-14).

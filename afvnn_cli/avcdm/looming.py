@@ -120,6 +120,27 @@ class GrowthRate:
             return np.zeros(logs.shape[1])
         return np.diff(logs[-seen:], axis=0).max(axis=0)
 
+    def falling(self, frames: int) -> np.ndarray:
+        """Whether the sum fell over the last ``frames`` frames and rose on none, ``(B,)``.
+
+        A frame the network's clock holds repeats the sum, neither rise nor fall. False
+        until ``frames + 1`` sums have been seen.
+
+        Examples
+        --------
+        >>> g = GrowthRate(span=5, fps=10.0, floor=1e-12)
+        >>> falls = []
+        >>> for v in (1.0, 3.0, 2.0, 2.0, 1.0, 1.5):
+        ...     _ = g.step(np.array([v]))
+        ...     falls.append(bool(g.falling(2)[0]))
+        >>> falls  # 3 -> 2 -> 2 and 2 -> 2 -> 1 fell without a rise
+        [False, False, False, True, True, False]
+        """
+        logs = self._slope.values[-(frames + 1):]
+        if min(self._slope.seen, len(self._slope.values)) < frames + 1:
+            return np.zeros(logs.shape[1], dtype=bool)
+        return (np.diff(logs, axis=0) <= 0).all(axis=0) & (logs[-1] < logs[0])
+
 
 class LeavingView:
     """How soon the medulla's activity leaves its view, where it is about to (ours).

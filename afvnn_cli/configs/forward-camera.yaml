@@ -169,6 +169,16 @@
 #   near misses; the sensitivity and independent clips warned the same (one crossing disc
 #   fewer alarmed). Replayed, 0.1 silences the same six and 0.2 takes the only alarms of
 #   two real collisions (the tunnel, tc22).
+#   ttc_falling_gate: true (round 23, by reasoning; the half window follows from the
+#   slope): no alarm of the whole view's cue while sum M has fallen over the last half of
+#   growth_window and risen on none of its frames. A least-squares slope reads a rise for
+#   half its span after the sum turned down: the suite's crossing walker (seed 2, 25 fps)
+#   alarmed on frame 76, four frames into the fall of a stride. Now silent (suite seed 2:
+#   3/27 -> 2/27 negatives alarmed; every seed 1-15 now 28/28 (28) at 2/27, the near
+#   miss). Every collision's first alarm the same on the real clips as shared and their 15
+#   perturbed versions (each scores the same; 9 lose a frame or two of a negative's or a
+#   stray alarm), suite seeds 1-15, the 26 streets, the 42 near misses, the 39 entering
+#   objects at 25 and 30 fps, the 51 sensitivity and 156 independent clips.
 # Expect the cross-validated figure on footage of your own, not the training one.
 alarm_rule: time-to-contact
 medulla_response: rectified   # |m|: edges of either sign of Eq. (5)'s sum; grows as TTC^-3.5
@@ -187,6 +197,7 @@ ttc_flicker_gate: 0.15    # no alarm across a step of every region's brightness 
 ttc_onset_gate: 20        # no alarm across a 20-fold rise of sum M in one step (an onset)
 ttc_leaving_gate: 0.15    # no alarm on an image about to leave the view before contact
 ttc_entering_gate: 0.15   # ... nor on one that came in across the view's edge in the last 0.3 s
+ttc_falling_gate: true    # ... nor while sum M falls, whatever the lagging slope still reads
 ttc_cut_gate: 0.4         # no approach begins across a cut to another shot
 ttc_persist: 0.1          # s the cue must hold
 ttc_persist_steps: 2      # ... over 2 network steps: a frame the clock holds repeats one

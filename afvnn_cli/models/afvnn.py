@@ -140,6 +140,9 @@ class AFVNNModel:
         # them). ttc_min_level stays a sum: the guard against noise is no looser pooled.
         self._floor = P.growth_floor / self.pool ** 2
         self.growth = GrowthRate(span, fps, self._floor, self.batch)
+        # A least-squares slope crosses zero half its span after a symmetric peak, so a
+        # turn is read as growth until then (ttc_falling_gate).
+        self._falling_frames = max(1, (span - 1) // 2)
         # The brightness steps of the frames the growth slope spans (ttc_flicker_gate), and
         # the changes of their coarse layout (ttc_cut_gate).
         self.flicker = ViewChange(shared_change, 4, span, self.batch)
@@ -266,6 +269,9 @@ class AFVNNModel:
                  if self.leaving is not None and edges is not None else None)
         if leave is not None:
             i_t &= ttc <= leave
+        # A sum that has turned down is not nearing, whatever the slope still reads.
+        if P.ttc_falling_gate:
+            i_t &= ~self.growth.falling(self._falling_frames)
         if P.ttc_border_gate > 0:
             i_t &= border_margin(self.direction.potentials, centres,
                                  out.m2.shape[-2:]) >= P.ttc_border_gate
