@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import signal
 import threading
 from collections.abc import Iterable, Iterator
@@ -46,3 +47,32 @@ def between_frames(frames: Iterable[T]) -> Iterator[T]:
             raise KeyboardInterrupt
     finally:
         signal.signal(signal.SIGINT, previous)
+
+
+@contextlib.contextmanager
+def held_until_done() -> Iterator[None]:
+    """Hold a Ctrl-C until the block has finished, then raise KeyboardInterrupt.
+
+    For work that must not stop halfway: a writer opening its output creates a
+    temporary file before the caller holds the writer, so a KeyboardInterrupt in
+    between would leave the file where no abort can reach it. Passes through where
+    :func:`between_frames` would (outside the main thread, or with a handler of the
+    caller's).
+    """
+    if (threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
+        yield
+        return
+    pending = False
+
+    def note(signum: int, frame: FrameType | None) -> None:
+        nonlocal pending
+        pending = True
+
+    previous = signal.signal(signal.SIGINT, note)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if pending:
+        raise KeyboardInterrupt

@@ -21,7 +21,7 @@ from afvnn_cli import decoder_process, lane_process
 from afvnn_cli.errors import OutputError, ParamError, VideoError, VideoTruncatedError
 from afvnn_cli.frames_in import ARRAY_SOURCE, first_image, frame_stack, is_in_memory
 from afvnn_cli.frames_in import frames as in_memory_frames
-from afvnn_cli.interrupt import between_frames
+from afvnn_cli.interrupt import between_frames, held_until_done
 from afvnn_cli.models import PRIMARY, Model, make_model
 from afvnn_cli.models.base import tell_frame_rate
 from afvnn_cli.models.registry import as_table
@@ -194,10 +194,12 @@ def run_frames_multi(
     start = seconds = 0.0
     opened: list[list[Sink]] = [[] for _ in models]
     try:
-        for info, sinks, mine in zip(infos, sinks_per_model, opened, strict=True):
-            for sink in sinks:
-                sink.open(info)
-                mine.append(sink)
+        # A Ctrl-C while a sink opens would leave its temporary file unreachable by abort.
+        with held_until_done():
+            for info, sinks, mine in zip(infos, sinks_per_model, opened, strict=True):
+                for sink in sinks:
+                    sink.open(info)
+                    mine.append(sink)
         for model, info in zip(models, infos, strict=True):
             tell_frame_rate(model, info.fps)
         start = time.perf_counter()

@@ -582,6 +582,31 @@ def test_ctrl_c_during_a_write_stops_at_a_frame_boundary() -> None:
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 
+class _InterruptedWhileOpening(CSVWriter):
+    """A CSV writer that gets a real SIGINT once its temporary file exists, mid-open."""
+
+    def open(self, info: RunInfo) -> None:
+        super().open(info)
+        os.kill(os.getpid(), signal.SIGINT)
+        self.opened = True
+
+
+def test_ctrl_c_while_a_sink_opens_leaves_no_temporary_file(tmp_path: Path) -> None:
+    # The Ctrl-C is held until the sink has opened and is held by the run, which then
+    # aborts it: before, the KeyboardInterrupt came out of open() and the temporary file
+    # stayed (a CI run's Ctrl-C test of batch --jobs 1 once found one).
+    model = AFVNNModel(Params(width=32, height=32))
+    images = [np.full((32, 32), i, np.uint8) for i in range(8)]
+    info = RunInfo("mem", FPS, 32, 32, len(images), "afvnn", {},
+                   ("frame", "time_s", *model.columns), model.debug_columns)
+    sink = _InterruptedWhileOpening(tmp_path / "out.csv")
+    with pytest.raises(KeyboardInterrupt):
+        run_frames(frames_from_arrays(images, FPS), info, model, [sink])
+    assert sink.opened
+    assert not list(tmp_path.iterdir())
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
 def test_camera_that_does_not_open() -> None:
     assert error_line(invoke("detect", "7"), 2) == "cannot open camera: 7"
 
