@@ -179,6 +179,9 @@
 #   perturbed versions (each scores the same; 9 lose a frame or two of a negative's or a
 #   stray alarm), suite seeds 1-15, the 26 streets, the 42 near misses, the 39 entering
 #   objects at 25 and 30 fps, the 51 sensitivity and 156 independent clips.
+#   afvnn tune --repeats 3 again (the script's REPEATS=3): held out 0.915 (0.924, 0.924,
+#   0.899), real 32/36 at 0/36; the start file scores 0.924 on all 79 clips as before, so
+#   the mean moved with the search's path, not with the gate.
 # Expect the cross-validated figure on footage of your own, not the training one.
 alarm_rule: time-to-contact
 medulla_response: rectified   # |m|: edges of either sign of Eq. (5)'s sum; grows as TTC^-3.5
