@@ -171,8 +171,17 @@ class AtomicFile:
             _check_parent(self.target)
             # Creating the temporary file is itself the real test of writability.
             fd, tmp = temp_beside(self.target, ".tmp")
+            try:
+                self.file = os.fdopen(fd, mode, **kwargs)
+            except BaseException:
+                # No caller holds this file yet, so nothing else could remove it. (A
+                # failed open may have closed the descriptor already.)
+                with contextlib.suppress(OSError):
+                    os.close(fd)
+                with contextlib.suppress(OSError):
+                    Path(tmp).unlink()
+                raise
             self.tmp = Path(tmp)
-            self.file = os.fdopen(fd, mode, **kwargs)
         self.done = False
 
     def commit(self) -> None:

@@ -86,3 +86,11 @@ def test_temporary_files_of_a_killed_run_are_removed_by_the_next(clip: Path,
     live = atomic.AtomicFile(tmp_path / "mine.csv")  # a running process's temporary file stays
     assert atomic.remove_stale(tmp_path) == [] and live.tmp is not None and live.tmp.exists()
     live.abort()
+
+
+def test_a_file_that_cannot_open_leaves_no_temporary_file(tmp_path: Path) -> None:
+    # The temporary file exists before it is opened as a stream: a failure there (here an
+    # unknown encoding) must take it away, since no caller holds it yet.
+    with pytest.raises(LookupError):
+        atomic.AtomicFile(tmp_path / "out.csv", "w", encoding="no-such-codec")
+    assert not list(tmp_path.iterdir())
