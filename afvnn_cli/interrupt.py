@@ -5,11 +5,41 @@ from __future__ import annotations
 import contextlib
 import signal
 import threading
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from types import FrameType
 from typing import TypeVar
 
 T = TypeVar("T")
+
+
+@contextlib.contextmanager
+def _sigint_held() -> Iterator[Callable[[], bool]]:
+    """While the block runs, a first SIGINT is only noted and a second raises at once.
+
+    Yields a callable that says whether a SIGINT was noted. The second raises
+    KeyboardInterrupt at once, for a call that blocks (a stalled stream, an output
+    FIFO that no reader has opened). Outside the main thread, or when SIGINT does
+    not raise KeyboardInterrupt (ignored in batch workers, or a handler of the
+    caller's), nothing changes and no SIGINT is ever noted. The previous handler
+    is restored at the end.
+    """
+    if (threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
+        yield lambda: False
+        return
+    pending = False
+
+    def note(signum: int, frame: FrameType | None) -> None:
+        nonlocal pending
+        if pending:
+            raise KeyboardInterrupt
+        pending = True
+
+    previous = signal.signal(signal.SIGINT, note)
+    try:
+        yield lambda: pending
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def between_frames(frames: Iterable[T]) -> Iterator[T]:
@@ -25,28 +55,13 @@ def between_frames(frames: Iterable[T]) -> Iterator[T]:
     (ignored in batch workers, or a handler of the caller's), the frames pass
     through untouched. The previous handler is restored when the iteration ends.
     """
-    if (threading.current_thread() is not threading.main_thread()
-            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
-        yield from frames
-        return
-    pending = False
-
-    def note(signum: int, frame: FrameType | None) -> None:
-        nonlocal pending
-        if pending:
-            raise KeyboardInterrupt
-        pending = True
-
-    previous = signal.signal(signal.SIGINT, note)
-    try:
+    with _sigint_held() as pending:
         for item in frames:
             yield item
-            if pending:
+            if pending():
                 raise KeyboardInterrupt
-        if pending:
+        if pending():
             raise KeyboardInterrupt
-    finally:
-        signal.signal(signal.SIGINT, previous)
 
 
 @contextlib.contextmanager
@@ -55,24 +70,12 @@ def held_until_done() -> Iterator[None]:
 
     For work that must not stop halfway: a writer opening its output creates a
     temporary file before the caller holds the writer, so a KeyboardInterrupt in
-    between would leave the file where no abort can reach it. Passes through where
-    :func:`between_frames` would (outside the main thread, or with a handler of the
-    caller's).
+    between would leave the file where no abort can reach it. As in
+    :func:`between_frames`, a second Ctrl-C raises at once (an output FIFO waits
+    in its open until a reader comes), and outside the main thread or with a
+    handler of the caller's nothing is held.
     """
-    if (threading.current_thread() is not threading.main_thread()
-            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
+    with _sigint_held() as pending:
         yield
-        return
-    pending = False
-
-    def note(signum: int, frame: FrameType | None) -> None:
-        nonlocal pending
-        pending = True
-
-    previous = signal.signal(signal.SIGINT, note)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
-    if pending:
+    if pending():
         raise KeyboardInterrupt

@@ -607,6 +607,37 @@ def test_ctrl_c_while_a_sink_opens_leaves_no_temporary_file(tmp_path: Path) -> N
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 
+class _BlockedWhileOpening:
+    """A sink whose open blocks, as on an output FIFO that no reader has opened, and gets
+    two real SIGINTs meanwhile (a user pressing Ctrl-C twice)."""
+
+    def __init__(self) -> None:
+        self.opened = False
+
+    def open(self, info: RunInfo) -> None:
+        os.kill(os.getpid(), signal.SIGINT)  # held: the opening goes on
+        os.kill(os.getpid(), signal.SIGINT)  # the second stops it at once
+        self.opened = True
+
+    def write(self, record: dict[str, Any], frame: Any = None) -> None: ...
+
+    def close(self, partial: bool = False) -> None: ...
+
+    def abort(self) -> None: ...
+
+
+def test_a_second_ctrl_c_stops_a_sink_that_blocks_in_its_open() -> None:
+    model = AFVNNModel(Params(width=32, height=32))
+    images = [np.full((32, 32), i, np.uint8) for i in range(4)]
+    info = RunInfo("mem", FPS, 32, 32, len(images), "afvnn", {},
+                   ("frame", "time_s", *model.columns), model.debug_columns)
+    sink = _BlockedWhileOpening()
+    with pytest.raises(KeyboardInterrupt):
+        run_frames(frames_from_arrays(images, FPS), info, model, [sink])
+    assert not sink.opened
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
 def test_camera_that_does_not_open() -> None:
     assert error_line(invoke("detect", "7"), 2) == "cannot open camera: 7"
 
