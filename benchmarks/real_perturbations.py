@@ -2,7 +2,9 @@
 
 Each of the 24 real clips (``../shared/data/real-clips``, research use only: the copies
 go to OUTDIR, never into the repository) is re-encoded as mp4v, then changed one way at
-a time: half the resolution, contrast x 0.6, Gaussian noise of std 4 gray levels, black
+a time: half the resolution, contrast x 0.6, Gaussian noise of std 4 gray levels (drawn
+anew for every frame, or kept on a frame that repeats the one before, as a camera's
+noise is when a converter repeats its frames), black
 bars at the sides or above and below (an eighth of the new side each), the centre 9:16
 of each frame (portrait, as a phone held upright films), and a lower frame rate (every
 n-th frame kept, n = round(fps / 15) or round(fps / 10): 30 fps
@@ -37,6 +39,10 @@ import numpy as np
 from hits import real_clip_parser, scored
 
 Change = Callable[[np.ndarray], np.ndarray]
+#: A frame whose 128 x 128 gray image differs from the last one's by less than this mean
+#: |difference| (gray levels) repeats it: `forward-camera`'s `repeat_threshold`, so the
+#: frames that the clock skips on the clip as shared are the ones that keep their noise.
+REPEAT = 0.2
 #: How a lower rate is made of the source's frames: every n-th kept, the n averaged,
 #: every n-th kept and repeated n times at the source's rate, or a rate converter's
 #: frames (at each output frame's time the latest source frame, so 30 fps becomes 25 by
@@ -58,9 +64,22 @@ def _contrast(frame: np.ndarray) -> np.ndarray:
     return np.clip((frame.astype(np.float32) - mean) * 0.6 + mean, 0, 255).astype(np.uint8)
 
 
-def _noise(rng: np.random.Generator) -> Change:
+def _noise(rng: np.random.Generator, held: bool = False) -> Change:
+    """Gaussian noise of std 4 gray levels, drawn anew for every frame, or with ``held``
+    only for a frame that differs from the one before it: a source frame that a rate
+    converter repeated keeps its noise, as it would had the camera been the noisy one."""
+    last: list[np.ndarray] = []  # the last source frame's 128 x 128 gray image, its noise
+
     def change(frame: np.ndarray) -> np.ndarray:
-        return np.clip(frame + rng.normal(0.0, 4.0, frame.shape), 0, 255).astype(np.uint8)
+        small = cv2.resize(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY), (128, 128),
+                           interpolation=cv2.INTER_AREA)
+        if held and last and last[1].shape == frame.shape and cv2.norm(
+                small, last[0], cv2.NORM_L1) / small.size < REPEAT:
+            noise = last[1]
+        else:
+            noise = rng.normal(0.0, 4.0, frame.shape)
+        last[:] = [small, noise]
+        return np.clip(frame + noise, 0, 255).astype(np.uint8)
     return change
 
 
@@ -95,6 +114,8 @@ def variants(seed: int) -> dict[str, tuple[Change, float | None, Thinning]]:
     return {"re-encoded": (_keep, None, "drop"), "half resolution": (_half, None, "drop"),
             "contrast x 0.6": (_contrast, None, "drop"),
             "noise std 4": (_noise(np.random.default_rng(seed)), None, "drop"),
+            "noise std 4, repeats kept": (_noise(np.random.default_rng(seed), held=True),
+                                          None, "drop"),
             "pillarboxed": (_boxed(1), None, "drop"), "letterboxed": (_boxed(0), None, "drop"),
             "portrait": (_portrait, None, "drop"),
             "~15 fps": (_keep, 15.0, "drop"), "~10 fps": (_keep, 10.0, "drop"),
