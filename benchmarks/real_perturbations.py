@@ -4,10 +4,10 @@ Each of the 24 real clips (``../shared/data/real-clips``, research use only: the
 go to OUTDIR, never into the repository) is re-encoded as mp4v, then changed one way at
 a time: half the resolution, contrast x 0.6, Gaussian noise of std 4 gray levels (drawn
 anew for every frame, or kept on a frame that repeats the one before, as a camera's
-noise is when a converter repeats its frames), black
-bars at the sides or above and below (an eighth of the new side each), the centre 9:16
-of each frame (portrait, as a phone held upright films), and a lower frame rate (every
-n-th frame kept, n = round(fps / 15) or round(fps / 10): 30 fps
+noise is when a converter repeats its frames), black bars at the sides or above and
+below (an eighth of the new side each), a dashcam's burned-in date, time and speed
+readout, the centre 9:16 of each frame (portrait, as a phone held upright films), and a
+lower frame rate (every n-th frame kept, n = round(fps / 15) or round(fps / 10): 30 fps
 becomes 15 or 10, 25 becomes 12.5, 20 becomes 20 or 10), either as it is or averaged over
 the n frames it stands for, as a slower camera whose shutter stays open for the whole
 frame time would blur the motion, or written back at the source's rate with each kept
@@ -83,6 +83,27 @@ def _noise(rng: np.random.Generator, held: bool = False) -> Change:
     return change
 
 
+def _overlay() -> Change:
+    """A dashcam's burned-in readout at the bottom left: date and time whose seconds tick
+    every 30 frames, and a speed that changes every 15, white with a black outline, its
+    text an eighteenth of the frame's height."""
+    count = [0]
+
+    def change(frame: np.ndarray) -> np.ndarray:
+        i, count[0] = count[0], count[0] + 1
+        h = frame.shape[0]
+        scale, thick = h / 540, max(1, round(h / 270))
+        clock, speed = f"08:{12 + i // 1800:02d}:{i // 30 % 60:02d}", 52 + i // 15 * 7 % 13
+        text = f"2026/12/24 {clock}  {speed} km/h"
+        at = (round(h / 40), h - round(h / 30))
+        out = frame.copy()
+        for colour, width in (((0, 0, 0), thick + 2), ((255, 255, 255), thick)):
+            cv2.putText(out, text, at, cv2.FONT_HERSHEY_SIMPLEX, scale, colour, width,
+                        cv2.LINE_AA)
+        return out
+    return change
+
+
 def _boxed(axis: int) -> Change:
     """The frame inside black bars an eighth of the new side each, as web footage is
     framed: 4:3 shown in a 16:9 file (``axis`` 1, bars at the sides) or a wide film in a
@@ -116,6 +137,7 @@ def variants(seed: int) -> dict[str, tuple[Change, float | None, Thinning]]:
             "noise std 4": (_noise(np.random.default_rng(seed)), None, "drop"),
             "noise std 4, repeats kept": (_noise(np.random.default_rng(seed), held=True),
                                           None, "drop"),
+            "dashcam readout": (_overlay(), None, "drop"),
             "pillarboxed": (_boxed(1), None, "drop"), "letterboxed": (_boxed(0), None, "drop"),
             "portrait": (_portrait, None, "drop"),
             "~15 fps": (_keep, 15.0, "drop"), "~10 fps": (_keep, 10.0, "drop"),
