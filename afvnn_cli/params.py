@@ -239,6 +239,17 @@ class Params(ParamTable):
         "images where four 8x8 blocks meet and outgrows the central one at a quarter of "
         "the view's side, a coarse block holds it whole to half; only where the medulla "
         "is at least 32 cells a side (a pooled 64x64 retina's 8x8 blocks are half its side)")
+    ttc_surface_threshold: float = _p(
+        0.0, "alarm_rule 'time-to-contact': also alarm while the whole view, fitted as a "
+        "surface approached head-on (its frame change as an expansion about a point, in "
+        "least squares: Horn, Fang & Masaki 2007), gives a time to contact of at most this, "
+        "seconds, in every quadrant, about a point well inside the view (a camera flying at a "
+        "wall: its texture adds no edges as it nears, so sum M barely grows); 0 switches "
+        "this surface cue off", lo=0, hi=60)
+    ttc_surface_fit: float = _p(
+        0.5, "the surface cue counts only where its fit explains at least this share of the "
+        "frame change's energy (a view that translates, rotates, flickers or cuts, or objects "
+        "moving about, are not one expansion)", lo=0, hi=1, lo_open=True)
     ttc_persist: float = _p(
         0.1, "alarm_rule 'time-to-contact': the cue must hold this long, seconds (at "
         "least 1 frame)", lo=0, hi=10)

@@ -288,6 +288,20 @@ def cells(report: Path) -> dict[tuple[str, str], list[str]]:
     return table
 
 
+def scored_cells(out: Path, configs: list[str]) -> list[dict[tuple[str, str], list[str]]]:
+    """Each configuration's :func:`cells` for the clips in ``out``, scored by ``afvnn batch
+    --tolerance 10`` (its report as ``out/report.I.json``)."""
+    tables = []
+    for i, config in enumerate(configs):
+        report = out / f"report.{i}.json"
+        subprocess.run([sys.executable, "-m", "afvnn_cli", "batch", str(out), "--labels",
+                        str(out / "labels.csv"), *shlex.split(config), "--tolerance", "10",
+                        "--jobs", "2", "--quiet", "--json", str(report)],
+                       check=True, stdout=subprocess.DEVNULL)
+        tables.append(cells(report))
+    return tables
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("/tmp/afvnn-independent"))
@@ -302,14 +316,7 @@ def main() -> None:
     rates, seeds = args.fps or [30.0, 60.0], args.seed or [1, 2, 3]
     configs = args.config or ["--params forward-camera", "--params table1", "--model lgmd"]
     render(args.out, (width, height), rates, seeds)
-    tables = []
-    for i, config in enumerate(configs):
-        report = args.out / f"report.{i}.json"
-        subprocess.run([sys.executable, "-m", "afvnn_cli", "batch", str(args.out), "--labels",
-                        str(args.out / "labels.csv"), *shlex.split(config), "--tolerance", "10",
-                        "--jobs", "2", "--quiet", "--json", str(report)],
-                       check=True, stdout=subprocess.DEVNULL)
-        tables.append(cells(report))
+    tables = scored_cells(args.out, configs)
     print("| clip | collision? | " + " | ".join(f"`{c}`" for c in configs) + " |")
     print("|---|---|" + "---|" * len(configs))
     for name, (what, positive, _, _) in KINDS.items():

@@ -883,7 +883,10 @@ def test_the_block_cue_warns_the_obstacle_ahead_of_a_moving_camera(tmp_path: Pat
     # stays flat until contact (docs/evaluation.md); the obstacle's block grows, and the
     # directions around it point outward.
     path, start, contact = _street_obstacle(tmp_path)
-    shipped = load_params("forward-camera")
+    # The block cue apart from the surface cue (round 24), which also reads the obstacle
+    # once it fills the view's lower quadrants.
+    surface_on = load_params("forward-camera")
+    shipped = replace(surface_on, ttc_surface_threshold=0.0)
     assert shipped.ttc_local_threshold == 0.5
 
     def warning(params: Params) -> int | None:
@@ -897,6 +900,7 @@ def test_the_block_cue_warns_the_obstacle_ahead_of_a_moving_camera(tmp_path: Pat
     assert warning(replace(alone, ttc_cut_gate=0.0)) == 0
     assert warning(alone) is None
     assert warning(shipped) >= 3
+    assert (warning(surface_on) or 0) >= warning(shipped)
 
 
 def test_the_block_cue_changes_nothing_while_off() -> None:
@@ -919,7 +923,9 @@ def test_coarse_blocks_warn_a_stopped_car_ahead_earlier(tmp_path: Path) -> None:
     path = tmp_path / "stopped_car.mp4"
     write_video(path, stream, 30.0, (320, 240))
     (start, contact), = regions
-    shipped = load_params("forward-camera")
+    # The coarse blocks apart from the surface cue (round 24), which warns the car too.
+    surface_on = load_params("forward-camera")
+    shipped = replace(surface_on, ttc_surface_threshold=0.0)
     assert shipped.ttc_coarse_blocks
 
     def warning(params: Params) -> int | None:
@@ -929,6 +935,7 @@ def test_coarse_blocks_warn_a_stopped_car_ahead_earlier(tmp_path: Path) -> None:
 
     assert warning(replace(shipped, ttc_coarse_blocks=False)) == 3
     assert (warning(shipped) or 0) >= 5
+    assert (warning(surface_on) or 0) >= (warning(shipped) or 0)
 
 
 def test_coarse_blocks_change_nothing_while_off_or_on_a_pooled_retina() -> None:

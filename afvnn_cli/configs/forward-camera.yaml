@@ -182,6 +182,19 @@
 #   afvnn tune --repeats 3 again (the script's REPEATS=3): held out 0.915 (0.924, 0.924,
 #   0.899), real 32/36 at 0/36; the start file scores 0.924 on all 79 clips as before, so
 #   the mean moved with the search's path, not with the gate.
+#   ttc_surface_threshold: 0.8 (round 24; the whole view's ttc_threshold, nothing fitted):
+#   a third cue, the whole view's frame change fitted as one expansion (a surface met
+#   head-on), every quadrant expanding, about a point within 0.7 half sides of the centre
+#   (docs/model.md). A camera flying at a textured wall adds no edges as it nears, and
+#   sum M's growth read 2-3.5 s at 0.3 s from contact: benchmarks/surface_approach.py's
+#   12 walls (30 and 60 fps), missed before, warned ~0.7 s ahead; its receding and panned
+#   walls quiet. A disc jittering on a plain view (independent_stimuli.py, 30 fps, seeds
+#   4-13) >= 3 frames early on 10/10 instead of 2/10 (seeds 1-3: 77/78 approaches instead of
+#   76/78). No negative alarmed more, and no
+#   collision's first alarm later, on the real clips as shared and their 17 versions, suite
+#   seeds 1-4, the 26 streets, the 42 near misses, the 39 entering objects and the 156
+#   independent clips; first alarms 1-6 frames earlier on the suite's stopped car, robot
+#   obstacle and street obstacle. The tune study was not run again.
 # Expect the cross-validated figure on footage of your own, not the training one.
 alarm_rule: time-to-contact
 medulla_response: rectified   # |m|: edges of either sign of Eq. (5)'s sum; grows as TTC^-3.5
@@ -201,6 +214,7 @@ ttc_onset_gate: 20        # no alarm across a 20-fold rise of sum M in one step 
 ttc_leaving_gate: 0.15    # no alarm on an image about to leave the view before contact
 ttc_entering_gate: 0.15   # ... nor on one that came in across the view's edge in the last 0.3 s
 ttc_falling_gate: true    # ... nor while sum M falls, whatever the lagging slope still reads
+ttc_surface_threshold: 0.8  # s: also alarm on the whole view fitted as a surface met head-on
 ttc_cut_gate: 0.4         # no approach begins across a cut to another shot
 ttc_persist: 0.1          # s the cue must hold
 ttc_persist_steps: 2      # ... over 2 network steps: a frame the clock holds repeats one

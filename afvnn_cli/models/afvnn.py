@@ -30,6 +30,7 @@ from afvnn_cli.avcdm.looming import (
     window_frames,
 )
 from afvnn_cli.avcdm.spiking import AdaptiveThreshold
+from afvnn_cli.avcdm.surface import SurfaceApproach
 from afvnn_cli.core.network import AFVNN, PRIMING_STEPS, NetworkOutput
 from afvnn_cli.core.retina import (
     LAYOUT_GRID,
@@ -73,6 +74,8 @@ class AFVNNModel:
     block_columns = ("block_time_to_contact",)
     #: ... and of its leaving gate (ttc_leaving_gate > 0), seconds (1000: not leaving).
     leaving_columns = ("time_to_leave",)
+    #: ... and of its surface cue (ttc_surface_threshold > 0), seconds.
+    surface_columns = ("surface_time_to_contact",)
     #: Pixels per photoreceptor side (1 or 2), when the retina may pool (retina_pool_below_fps).
     pool_columns = ("retina_pool",)
 
@@ -90,6 +93,8 @@ class AFVNNModel:
                 self.debug_columns = (*self.debug_columns, *self.block_columns)
             if self.params.ttc_leaving_gate > 0:
                 self.debug_columns = (*self.debug_columns, *self.leaving_columns)
+            if self.params.ttc_surface_threshold > 0:
+                self.debug_columns = (*self.debug_columns, *self.surface_columns)
         if self.params.retina_pool_below_fps > 0:
             self.debug_columns = (*self.debug_columns, *self.pool_columns)
         self.reset()
@@ -157,6 +162,12 @@ class AFVNNModel:
                                        P.ttc_persist_steps, P.ttc_persist_share, fps)
         self.blocks = (self._block_cue(span, fps, retina) if self.rule is AlarmRule.TIME_TO_CONTACT
                        and P.ttc_local_threshold > 0 else None)
+        self.surface: SurfaceApproach | None = None
+        if self.rule is AlarmRule.TIME_TO_CONTACT and P.ttc_surface_threshold > 0:
+            self.surface = SurfaceApproach(fps, P.ttc_surface_fit, self.batch)
+            self.surface_persistence = Persistence(
+                window_frames(P.ttc_persist, fps), self.batch, P.ttc_persist_steps,
+                P.ttc_persist_share, fps)
 
     def _block_cue(self, span: int, fps: float, retina: Params) -> BlockLooming:
         P = self.params
@@ -293,6 +304,12 @@ class AFVNNModel:
             alarm = alarm | block_alarm
         if leave is not None:
             records["time_to_leave"] = np.minimum(leave, NO_CONTACT)
+        if self.surface is not None:
+            # The retina's frames, not the medulla: the cue is the flow, not its energy.
+            surface = self.surface.step(frames, stepped)
+            alarm = alarm | self.surface_persistence.step(
+                (surface <= P.ttc_surface_threshold) & steady, stepped, unbroken, surface)
+            records["surface_time_to_contact"] = surface
         return alarm, records
 
     def _expansion(self, expansion: np.ndarray) -> np.ndarray:
