@@ -189,12 +189,12 @@
 #   sum M's growth read 2-3.5 s at 0.3 s from contact: benchmarks/surface_approach.py's
 #   12 walls (30 and 60 fps), missed before, warned ~0.7 s ahead; its receding and panned
 #   walls quiet. A disc jittering on a plain view (independent_stimuli.py, 30 fps, seeds
-#   4-13) >= 3 frames early on 10/10 instead of 2/10 (seeds 1-3: 77/78 approaches instead of
-#   76/78). No negative alarmed more, and no
-#   collision's first alarm later, on the real clips as shared and their 17 versions, suite
-#   seeds 1-4, the 26 streets, the 42 near misses, the 39 entering objects and the 156
-#   independent clips; first alarms 1-6 frames earlier on the suite's stopped car, robot
-#   obstacle and street obstacle. The tune study was not run again.
+#   4-13) >= 3 frames early on 10/10 instead of 2/10 (seeds 1-3: 77/78 approaches instead
+#   of 76/78). No negative alarmed more, and no collision's first alarm later, on the real
+#   clips as shared and their 17 versions, suite seeds 1-4, the 26 streets, the 42 near
+#   misses, the 39 entering objects, the 51 sensitivity and the 156 independent clips;
+#   first alarms 1-6 frames earlier on the suite's stopped car, robot obstacle and street
+#   obstacle. The tune study was not run again.
 # Expect the cross-validated figure on footage of your own, not the training one.
 alarm_rule: time-to-contact
 medulla_response: rectified   # |m|: edges of either sign of Eq. (5)'s sum; grows as TTC^-3.5
