@@ -229,16 +229,16 @@ def main() -> None:
     if not (args.real / "labels.csv").is_file():
         sys.exit(f"no real clips at {args.real} (give --real DIR)")
     configs = args.config or ["--params forward-camera", "--model lgmd"]
+    chosen = variants(args.seed)
+    unknown = set(args.variant or ()) - set(chosen)
+    if unknown:  # before any scoring: a typo should not cost the clips' first run
+        sys.exit(f"unknown --variant {sorted(unknown)[0]!r}; one of: {', '.join(chosen)}")
     args.out.mkdir(parents=True, exist_ok=True)
     print("| version | " + " | ".join(f"`{c}`" for c in configs) + " |")
     print("|---" * (len(configs) + 1) + "|")
     print("| as shared | " + " | ".join(
         score(args.real, c, args.out / f"shared.{i}.json") for i, c in enumerate(configs))
         + " |")
-    chosen = variants(args.seed)
-    unknown = set(args.variant or ()) - set(chosen)
-    if unknown:
-        sys.exit(f"unknown --variant {sorted(unknown)[0]!r}; one of: {', '.join(chosen)}")
     for name, (change, target, thinning) in chosen.items():
         if args.variant and name not in args.variant:
             continue
