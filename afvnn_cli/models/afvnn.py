@@ -158,16 +158,17 @@ class AFVNNModel:
                          if P.ttc_entering_gate > 0 else None)
         self.recent_expansion = RecentValues(window_frames(P.ttc_expansion_window, fps),
                                              self.batch)
-        self.persistence = Persistence(window_frames(P.ttc_persist, fps), self.batch,
-                                       P.ttc_persist_steps, P.ttc_persist_share, fps)
+        # The whole view's cue and the surface cue each hold their own run of frames.
+        def persistence() -> Persistence:
+            return Persistence(window_frames(P.ttc_persist, fps), self.batch,
+                               P.ttc_persist_steps, P.ttc_persist_share, fps)
+        self.persistence = persistence()
         self.blocks = (self._block_cue(span, fps, retina) if self.rule is AlarmRule.TIME_TO_CONTACT
                        and P.ttc_local_threshold > 0 else None)
         self.surface: SurfaceApproach | None = None
         if self.rule is AlarmRule.TIME_TO_CONTACT and P.ttc_surface_threshold > 0:
             self.surface = SurfaceApproach(fps, P.ttc_surface_fit, self.batch)
-            self.surface_persistence = Persistence(
-                window_frames(P.ttc_persist, fps), self.batch, P.ttc_persist_steps,
-                P.ttc_persist_share, fps)
+            self.surface_persistence = persistence()
 
     def _block_cue(self, span: int, fps: float, retina: Params) -> BlockLooming:
         P = self.params
