@@ -71,14 +71,17 @@ def _noise(rng: np.random.Generator, held: bool = False) -> Change:
     last: list[np.ndarray] = []  # the last source frame's 128 x 128 gray image, its noise
 
     def change(frame: np.ndarray) -> np.ndarray:
-        small = cv2.resize(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY), (128, 128),
-                           interpolation=cv2.INTER_AREA)
-        if held and last and last[1].shape == frame.shape and cv2.norm(
-                small, last[0], cv2.NORM_L1) / small.size < REPEAT:
-            noise = last[1]
-        else:
+        noise = None
+        if held:
+            small = cv2.resize(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY), (128, 128),
+                               interpolation=cv2.INTER_AREA)
+            if last and last[1].shape == frame.shape and cv2.norm(
+                    small, last[0], cv2.NORM_L1) / small.size < REPEAT:
+                noise = last[1]
+        if noise is None:
             noise = rng.normal(0.0, 4.0, frame.shape)
-        last[:] = [small, noise]
+        if held:
+            last[:] = [small, noise]
         return np.clip(frame + noise, 0, 255).astype(np.uint8)
     return change
 
