@@ -249,8 +249,8 @@ def test_cli_suite_at_a_rate_writes_each_clip_once_at_it(tmp_path: Path,
 
 @pytest.mark.parametrize("args,message", [
     (["--suite", "nope"], "unknown suite 'nope'"),
-    (["--suite", "classic", "--fps", "30"], "--fps applies to the approach and robot suites"),
-    (["--suite", "all", "--fps", "30"], "--fps applies to the approach and robot suites"),
+    (["--suite", "classic", "--fps", "30"], "--fps applies to the approach, robot and wall suites"),
+    (["--suite", "all", "--fps", "30"], "--fps applies to the approach, robot and wall suites"),
     (["--suite", "robot", "--fps", "0"], "--fps must be positive, got 0"),
     (["--suite", "approach", "--frames", "30"], "--suite sets each clip's own --frames"),
     (["--suite", "approach", "-s", "pan"], "--suite sets each clip's own --scenario"),

@@ -68,7 +68,7 @@ def _region_text(regions: list[tuple[int, int]]) -> str:
 _FIXED_BY_SUITE = {"--scenario": "names", "--name": "stem", "--size": "size_text",
                    "--frames": "frames"}
 """Options a suite fixes per clip (flag -> click parameter name); ``--fps`` re-times the
-approach and robot suites instead."""
+approach, robot and wall suites instead."""
 
 
 @click.command()
@@ -83,7 +83,8 @@ approach and robot suites instead."""
 @click.option("--size", "size_text", default="256x256", show_default=True, metavar="WxH",
               help="Frame size in pixels (even numbers).")
 @click.option("--fps", type=float, default=25.0, show_default=True,
-              help="Frame rate (with --suite approach or robot: every clip at this rate).")
+              help="Frame rate (with --suite approach, robot or wall: every clip at this "
+                   "rate).")
 @click.option("--frames", type=int, default=80, show_default=True, help="Frames per clip.")
 @click.option("--format", "fmt", type=click.Choice(sorted(FORMATS)), default="mp4",
               show_default=True, help="mp4 (mp4v codec) or avi (MJPG, near lossless).")
@@ -103,11 +104,12 @@ def synth(outdir: str | None, names: tuple[str, ...], stem: str | None, seed: in
     Approaches are labelled from the frame where the image's relative expansion
     rate reaches label_rate (1/s by default: time to contact <= 1 s) to the contact
     frame (ttc-* and ego-* scenarios: where the image edge's speed reaches
-    label_speed); negatives get an empty row. labels.csv is merged with an existing
-    one. --suite approach renders the constant-speed approaches and their negatives
-    at 30 and 60 fps (with --fps F, once at F over the same 3 s), --suite robot the
-    same for a ground robot's low camera, --suite all both and the classic scenarios.
-    See docs/stimuli.md.
+    label_speed; wall-approach: its last label_s seconds); negatives get an empty
+    row. labels.csv is merged with an existing one. --suite approach renders the
+    constant-speed approaches and their negatives at 30 and 60 fps (with --fps F,
+    once at F over the same 3 s), --suite robot the same for a ground robot's low
+    camera, --suite wall for a camera flying into a textured wall, --suite all the
+    approach, robot and classic suites. See docs/stimuli.md.
     """
     if list_:
         print_list()

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from afvnn_cli.synth import approach, ego, ground, motion, still, timed
+from afvnn_cli.synth import approach, ego, ground, motion, still, timed, wall
 from afvnn_cli.synth.spec import Clip, ScenarioSpec, SynthError, build, no_regions
 
 _A = approach.approach_regions
@@ -55,6 +55,13 @@ SCENARIOS: dict[str, ScenarioSpec] = {
                      "driving down an empty street: the whole scene flows outward"),
         ScenarioSpec("ego-near-miss", ego.PassingObstacle, ego.obstacle_frames, no_regions,
                      "driving down a street as a car in the next lane passes by"),
+        ScenarioSpec("wall-approach", wall.WallApproach, wall.approach_frames,
+                     wall.wall_regions,
+                     "camera flying at constant speed into a textured wall that fills the view"),
+        ScenarioSpec("wall-recede", wall.WallRecede, wall.recede_frames, no_regions,
+                     "camera backing away from a textured wall: the view shrinks"),
+        ScenarioSpec("wall-pan", wall.WallPan, wall.pan_frames, no_regions,
+                     "camera turning in front of a textured wall: the view slides"),
     )
 }
 

@@ -3,8 +3,11 @@
 ``approach`` holds the constant-speed approaches of issue 14 and their negatives at
 320x240, each at 30 and 60 fps over the same 3 s (the same physical motion, so the
 60 fps clip has twice the frames); ``robot`` the same for a ground robot's low
-camera in a corridor; ``classic`` is every original scenario at the ``afvnn synth``
-defaults; ``all`` is the three. See ``docs/stimuli.md``.
+camera in a corridor; ``wall`` a camera flying into a textured wall that fills the
+view, with its negatives; ``classic`` is every original scenario at the ``afvnn synth``
+defaults; ``all`` is approach, robot and classic, the 55 clips the evaluation figures
+were measured on (``wall`` came later, round 25, and is left out so that they stay
+reproducible). See ``docs/stimuli.md``.
 """
 
 from __future__ import annotations
@@ -79,6 +82,14 @@ _ROBOT: tuple[tuple[str, str, Mapping[str, Any]], ...] = (
     ("robot_spin", "ego-cruise", {**_ROOM, "speed": 0.0, "yaw_rate": 30.0}),
 )
 
+# A drone flying into a wall: nothing but texture, growing everywhere at once.
+_WALL: tuple[tuple[str, str, Mapping[str, Any]], ...] = (
+    ("wall", "wall-approach", {}),
+    ("wall_oblique", "wall-approach", {"focus_x": 0.3, "focus_y": 0.4}),
+    ("wall_recede", "wall-recede", {}),
+    ("wall_pan", "wall-pan", {}),
+)
+
 _CLASSIC = ("looming", "looming-bright", "ground-approach", "car-approach", "receding",
             "translation-far", "translation-near", "crossing-walker", "static-noise",
             "flicker", "pan")
@@ -94,13 +105,15 @@ def _timed(settings: tuple[tuple[str, str, Mapping[str, Any]], ...],
 
 APPROACH = _timed(_APPROACH)
 ROBOT = _timed(_ROBOT)
+WALL = _timed(_WALL)
 #: The suites whose clips last APPROACH_SECONDS at any frame rate (``suite(name, fps=)``).
-_TIMED = {"approach": _APPROACH, "robot": _ROBOT}
+_TIMED = {"approach": _APPROACH, "robot": _ROBOT, "wall": _WALL}
 CLASSIC = tuple(Entry(name, name, (256, 256), 25.0, 80) for name in _CLASSIC)
 
 SUITES: dict[str, tuple[Entry, ...]] = {
     "approach": APPROACH,
     "robot": ROBOT,
+    "wall": WALL,
     "classic": CLASSIC,
     "all": CLASSIC + APPROACH + ROBOT,
 }
@@ -109,7 +122,7 @@ SUITES: dict[str, tuple[Entry, ...]] = {
 def suite(name: str, fps: float | None = None) -> tuple[Entry, ...]:
     """The entries of suite ``name``; with ``fps``, a timed suite at that rate instead.
 
-    The approach and robot suites are the same motion over the same 3 s at any rate, so
+    The approach, robot and wall suites are the same motion over the same 3 s at any rate, so
     they can be rendered at a camera's own frame rate (a 25 fps dash cam's): each clip
     once, at ``fps``, named ``STEM_{fps}fps``.
 
@@ -126,8 +139,9 @@ def suite(name: str, fps: float | None = None) -> tuple[Entry, ...]:
     if fps is None:
         return entries
     if name not in _TIMED:
-        raise SynthError(f"--fps applies to the {' and '.join(_TIMED)} suites, whose clips "
-                         f"last {APPROACH_SECONDS:g} s at any rate")
+        *rest, last = _TIMED
+        raise SynthError(f"--fps applies to the {', '.join(rest)} and {last} suites, whose "
+                         f"clips last {APPROACH_SECONDS:g} s at any rate")
     if not fps > 0:
         raise SynthError(f"--fps must be positive, got {fps:g}")
     return _timed(_TIMED[name], (fps,))
