@@ -59,32 +59,6 @@ def texture(size: int, seed: int) -> np.ndarray:
     return np.kron(coarse, np.ones((4, 4), dtype=np.uint8))
 
 
-def wall_frames(n: int = 45, size: int = 128, contact: int = 45, seed: int = 0,
-                step: float = 1.0) -> list[np.ndarray]:
-    """A camera flying at a textured wall at constant speed: the whole view scaled by
-    ``contact / (contact - t)`` about its centre (``step`` < 0: the film backwards, receding;
-    0: panned sideways 2 px a frame instead). The texture has detail at every scale (octaves
-    of blurred noise of equal contrast), as a wall's does, so nearing it adds no edges."""
-    rng = np.random.default_rng(seed)
-    world = 4 * size
-    octaves = []
-    for k in range(7):
-        field = cv2.GaussianBlur(rng.standard_normal((world, world)), (0, 0), 2.0 ** k)
-        octaves.append(field / field.std())
-    frames = []
-    for t in range(n):
-        u = t if step > 0 else n - 1 - t
-        scale = 1.0 if step == 0 else contact / (contact - u)
-        shift = 2.0 * t if step == 0 else 0.0
-        # world -> image: about the world's centre, scaled, the world's middle in view
-        M = np.float32([[scale, 0, size / 2 - scale * (world / 2 + shift)],
-                        [0, scale, size / 2 - scale * world / 2]])
-        img = sum(cv2.warpAffine(o, M, (size, size), flags=cv2.INTER_LINEAR,
-                                 borderMode=cv2.BORDER_REFLECT) for o in octaves)
-        frames.append(np.clip(128 + 40 * img / 7 ** 0.5, 0, 255).astype(np.uint8))
-    return frames
-
-
 def ground_approach_frames(n: int = 60, size: int = 128, contact: int = 50,
                            seed: int = 0) -> list[np.ndarray]:
     """A dark ball rolling toward a low camera: it grows as 1/(t_c - t) and moves down."""

@@ -7,12 +7,13 @@ from dataclasses import replace
 import cv2
 import numpy as np
 import pytest
-from helpers import looming_frames, wall_frames
+from helpers import looming_frames
 
 from afvnn_cli.avcdm.looming import NO_CONTACT
 from afvnn_cli.avcdm.surface import SurfaceApproach, expansion_fit
 from afvnn_cli.models.afvnn import AFVNNModel
 from afvnn_cli.params import Params, load_params
+from afvnn_cli.synth import render
 
 
 def _scene(seed: int = 0, size: int = 256) -> np.ndarray:
@@ -25,6 +26,12 @@ def _warp(scene: np.ndarray, M: np.ndarray) -> np.ndarray:
     h, w = scene.shape
     return cv2.warpAffine(scene, np.float32(M), (w, h), flags=cv2.INTER_CUBIC,
                           borderMode=cv2.BORDER_REFLECT)
+
+
+def _wall(scenario: str, **params: float) -> list[np.ndarray]:
+    """45 frames at 30 fps, 128 x 128, of ``afvnn synth``'s wall (``docs/stimuli.md``)."""
+    frames, _ = render(scenario, size=(128, 128), frames=45, fps=30.0, **params)
+    return list(frames)
 
 
 def _run(P: Params, frames: list[np.ndarray], fps: float = 30.0) -> dict[str, np.ndarray]:
@@ -100,7 +107,7 @@ def test_the_surface_cue_warns_a_camera_flying_at_a_wall() -> None:
     # The wall's texture adds no edges as it nears, so sum M's growth reads seconds to
     # contact; the fitted expansion reads it within a fifth, and the cue warns ~25 of
     # the 45 frames before contact at 30 fps.
-    frames = wall_frames(n=45, contact=45)
+    frames = _wall("wall-approach", contact_s=1.5)
     P = replace(load_params("forward-camera"), ttc_surface_threshold=0.8)
     out = _run(P, frames)
     first = np.flatnonzero(out["alarm"])
@@ -111,10 +118,14 @@ def test_the_surface_cue_warns_a_camera_flying_at_a_wall() -> None:
     assert np.all(out["time_to_contact"][5:40] > 1.5)  # the growth cue's reading
 
 
-@pytest.mark.parametrize("step", [-1.0, 0.0])
-def test_the_surface_cue_is_quiet_on_a_receding_or_panned_wall(step: float) -> None:
+@pytest.mark.parametrize("scenario,params", [
+    ("wall-recede", {"start_s": 1 / 30}),  # the approach above played backwards
+    ("wall-pan", {"pan_speed": 2 * 30 / 128}),  # 2 px a frame
+])
+def test_the_surface_cue_is_quiet_on_a_receding_or_panned_wall(
+        scenario: str, params: dict[str, float]) -> None:
     P = replace(load_params("forward-camera"), ttc_surface_threshold=0.8)
-    out = _run(P, wall_frames(n=45, step=step))
+    out = _run(P, _wall(scenario, **params))
     assert not out["alarm"].any()
     assert np.all(out["surface_time_to_contact"] >= 5.0)
 
