@@ -194,7 +194,12 @@
 #   clips as shared and their 17 versions, suite seeds 1-4, the 26 streets, the 42 near
 #   misses, the 39 entering objects, the 51 sensitivity and the 156 independent clips;
 #   first alarms 1-6 frames earlier on the suite's stopped car, robot obstacle and street
-#   obstacle. The tune study was not run again.
+#   obstacle. afvnn tune --repeats 3 again (round 25): held out 0.890 (0.824, 0.924,
+#   0.924), real 29/36 at 0/36, the start file 0.924 on all 79 clips as before (one fold's
+#   search overfits to a ttc_threshold of 0.42). With the wall suite added (87 clips) and
+#   the cue's two values searched: held out 0.885, real 32/36 at 1/36, walls 10/12 at
+#   0/12; every fit on all clips keeps 0.8 and 0.5, and the one fold that lowered the
+#   threshold to 0.45 lost the walls held out.
 # Expect the cross-validated figure on footage of your own, not the training one.
 alarm_rule: time-to-contact
 medulla_response: rectified   # |m|: edges of either sign of Eq. (5)'s sum; grows as TTC^-3.5
