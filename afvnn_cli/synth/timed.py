@@ -37,12 +37,18 @@ AFTER_CONTACT = 0.3
 
 
 @dataclass(frozen=True)
-class Timing:
-    """When the object makes contact and how the label is set (seconds, not frames)."""
+class Contact:
+    """When the object makes contact (seconds, not frames)."""
 
     contact_s: float | None = param(
         None, f"contact time, s after frame 0; auto = clip duration - {AFTER_CONTACT} s",
         lo=0.01, hi=1e5, optional=True)
+
+
+@dataclass(frozen=True)
+class Timing(Contact):
+    """When the object makes contact and how the label is set (seconds, not frames)."""
+
     label_speed: float = param(LABEL_SPEED, "label starts when the image half-size grows "
                                "this fast, fraction of side per s", lo=1e-4, hi=100)
 
@@ -55,7 +61,7 @@ class Timed(Timing):
                            "(r = size_1s / time to contact)", lo=1e-4, hi=10)
 
 
-def contact_time(p: Timing, clip: Clip) -> float:
+def contact_time(p: Contact, clip: Clip) -> float:
     """Seconds from frame 0 to contact."""
     if p.contact_s is not None:
         return p.contact_s
@@ -73,13 +79,17 @@ def image_size(k_px: float, t_c: float, t: float) -> float | None:
     return k_px / tau if tau > 1e-9 else None
 
 
-def timed_regions(k: float, p: Timing, clip: Clip) -> list[tuple[int, int]]:
-    """The collision region: from ``dr/dt = k / τ² ≥ label_speed`` to the contact frame."""
+def last_seconds(p: Contact, clip: Clip, tau: float) -> list[tuple[int, int]]:
+    """The collision region: from ``tau`` seconds before contact to the contact frame."""
     t_c = contact_time(p, clip)
-    tau = math.sqrt(k / p.label_speed)
     start = max(0, math.ceil((t_c - tau) * clip.fps - 1e-9))
     end = min(contact_index(t_c, clip.fps), clip.frames - 1)
     return [(start, end)] if start <= end else []
+
+
+def timed_regions(k: float, p: Timing, clip: Clip) -> list[tuple[int, int]]:
+    """The collision region: from ``dr/dt = k / τ² ≥ label_speed`` to the contact frame."""
+    return last_seconds(p, clip, math.sqrt(k / p.label_speed))
 
 
 def approach_regions(p: Timed, clip: Clip) -> list[tuple[int, int]]:

@@ -17,7 +17,6 @@ frame of the wall's mean.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterator
 from dataclasses import dataclass
 
@@ -27,7 +26,7 @@ import numpy as np
 from afvnn_cli.synth.base import Scene
 from afvnn_cli.synth.draw import finish
 from afvnn_cli.synth.spec import Clip, param
-from afvnn_cli.synth.timed import AFTER_CONTACT, contact_index
+from afvnn_cli.synth.timed import Contact, contact_time, last_seconds
 
 OCTAVES = 11
 """Texture octaves, each half the cell of the one before."""
@@ -52,12 +51,9 @@ class Wall(Scene):
 
 
 @dataclass(frozen=True)
-class WallApproach(Wall):
+class WallApproach(Contact, Wall):
     """The camera closing on the wall at constant speed."""
 
-    contact_s: float | None = param(
-        None, f"contact time, s after frame 0; auto = clip duration - {AFTER_CONTACT} s",
-        lo=0.01, hi=1e5, optional=True)
     label_s: float = param(0.3, "the collision region: the last this many seconds before "
                            "contact", lo=1e-3, hi=1e5)
 
@@ -78,18 +74,9 @@ class WallPan(Wall):
                              lo=-100, hi=100)
 
 
-def _contact_s(p: WallApproach, clip: Clip) -> float:
-    if p.contact_s is not None:
-        return p.contact_s
-    return max(1 / clip.fps, clip.frames / clip.fps - AFTER_CONTACT)
-
-
 def wall_regions(p: WallApproach, clip: Clip) -> list[tuple[int, int]]:
     """The last ``label_s`` seconds before contact, up to the contact frame."""
-    t_c = _contact_s(p, clip)
-    start = max(0, math.ceil((t_c - p.label_s) * clip.fps - 1e-9))
-    end = min(contact_index(t_c, clip.fps), clip.frames - 1)
-    return [(start, end)] if start <= end else []
+    return last_seconds(p, clip, p.label_s)
 
 
 class _Texture:
@@ -143,7 +130,7 @@ def approach_frames(p: WallApproach, clip: Clip,
                     rng: np.random.Generator) -> Iterator[np.ndarray]:
     """Frames of :class:`WallApproach`: scale ``t_c / (t_c - t)`` until contact."""
     texture = _Texture(p, clip, rng, _extent(clip))
-    t_c = _contact_s(p, clip)
+    t_c = contact_time(p, clip)
     for n in range(clip.frames):
         tau = t_c - n / clip.fps
         yield texture.frame(p, rng, t_c / tau if tau > 1e-9 else None)
