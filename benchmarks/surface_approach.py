@@ -8,9 +8,10 @@ point the camera heads for, the centre (``wall``) or (0.3, 0.4) of the frame
 are the same wall receding and panned sideways at 0.375 of the side a second. 320 x 240,
 sensor noise of std 2, mp4v, each suite seed at each rate. The table gives the frames
 from the first alarm to contact (``-``: none from 10 frames before the label up to
-contact; the scorer counts from there, so 19 frames at 30 fps is the most a cell shows)
-and, for a negative, whether it alarmed; one cell per frame rate, the seeds in order.
-About a minute a configuration here (docs/model.md, ``ttc_surface_threshold``):
+contact; the scorer counts from there, so 18 frames at 30 fps and 27 at 60 are the most
+a cell shows) and, for a negative, whether it alarmed; one cell per frame rate, the seeds
+in order. Under two minutes for the four default configurations here (docs/evaluation.md,
+*A surface that fills the view*; docs/model.md, ``ttc_surface_threshold``):
 
     python benchmarks/surface_approach.py [--out OUTDIR] [--fps 30 --fps 60] [--seed 1 ...]
                                           [--config "--params forward-camera" ...]
