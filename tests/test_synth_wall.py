@@ -131,3 +131,23 @@ def test_forward_camera_warns_the_wall_and_not_its_negatives(tmp_path: Path, ste
         assert not off.table["alarm"].any()  # the whole view's and the blocks' cues miss it
     else:
         assert alarmed.size == 0
+
+
+def test_a_shaking_camera_moves_the_whole_view_and_a_still_one_does_not() -> None:
+    still = frames_of("wall-pan", frames=6, pan_speed=0.0, **CLEAN)
+    assert all((f == still[0]).all() for f in still)
+    # The same wall (its grids come first from the seed), each frame moved by the shake.
+    shaken = frames_of("wall-pan", frames=6, pan_speed=0.0, shake=0.05, **CLEAN)
+    ref = still[0].astype(np.float32)
+
+    def alike(a: np.ndarray, b: np.ndarray) -> float:
+        return float(np.corrcoef(a[8:-8, 8:-8].ravel(), b[8:-8, 8:-8].ravel())[0, 1])
+
+    moves = []
+    for frame in shaken:
+        f = frame.astype(np.float32)
+        (dx, dy), _ = cv2.phaseCorrelate(ref, f)
+        back = cv2.warpAffine(f, np.float32([[1, 0, -dx], [0, 1, -dy]]), f.shape[::-1])
+        assert alike(back, ref) > 0.9 > alike(f, ref) + 0.1  # moved back, it is the wall
+        moves.append(np.hypot(dx, dy))
+    assert 0.5 < np.mean(moves) < 3 * 0.05 * 64  # shifts of the shake's size (3.2 px std)

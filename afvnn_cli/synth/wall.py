@@ -24,9 +24,9 @@ import cv2
 import numpy as np
 
 from afvnn_cli.synth.base import Scene
-from afvnn_cli.synth.draw import finish
+from afvnn_cli.synth.draw import finish, shake_shifts
 from afvnn_cli.synth.spec import Clip, param
-from afvnn_cli.synth.timed import Contact, contact_time, last_seconds
+from afvnn_cli.synth.timed import Contact, Jitter, contact_time, last_seconds
 
 OCTAVES = 11
 """Texture octaves, each half the cell of the one before."""
@@ -35,8 +35,8 @@ _GRID_CAP = 4096
 
 
 @dataclass(frozen=True)
-class Wall(Scene):
-    """A textured wall filling the view."""
+class Wall(Jitter, Scene):
+    """A textured wall filling the view, seen by a camera that may shake (a drone's)."""
 
     wall_level: float = param(128.0, "the wall's mean gray level", lo=0, hi=255)
     wall_contrast: float = param(40.0, "the wall's texture std at scale 1 (an approach's "
@@ -83,8 +83,8 @@ class _Texture:
     """The wall's value noise, imaged at any scale about a focus, in pixels at scale 1."""
 
     def __init__(self, p: Wall, clip: Clip, rng: np.random.Generator, extent: float):
-        self.clip, self.focus = clip, (p.focus_x * (clip.width - 1),
-                                       p.focus_y * (clip.height - 1))
+        self.p, self.clip, self.focus = p, clip, (p.focus_x * (clip.width - 1),
+                                                  p.focus_y * (clip.height - 1))
         coarsest = p.texel * clip.side
         self.grids = []
         for k in range(OCTAVES):
@@ -93,12 +93,17 @@ class _Texture:
             self.grids.append((cell, rng.standard_normal((n, n), dtype=np.float32)))
         first = self.image(1.0)
         self.mean, self.std = float(first.mean()), max(float(first.std()), 1e-6)
+        # Drawn only when asked for, so an unshaken wall keeps its random stream.
+        self.shakes = (shake_shifts(rng, p.shake * clip.side, p.shake_corr)
+                       if p.shake > 0 else None)
 
-    def image(self, scale: float, shift: float = 0.0) -> np.ndarray:
-        """The texture scaled by ``scale`` about the focus and slid ``shift`` pixels left."""
+    def image(self, scale: float, shift: float = 0.0,
+              moved: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+        """The texture scaled by ``scale`` about the focus, slid ``shift`` pixels left and
+        the whole image moved by ``moved`` (the camera's shake, pixels)."""
         w, h = self.clip.width, self.clip.height
-        xs = (np.arange(w, dtype=np.float32) - self.focus[0]) / scale + shift
-        ys = (np.arange(h, dtype=np.float32) - self.focus[1]) / scale
+        xs = (np.arange(w, dtype=np.float32) - self.focus[0] - moved[0]) / scale + shift
+        ys = (np.arange(h, dtype=np.float32) - self.focus[1] - moved[1]) / scale
         xx, yy = np.meshgrid(xs, ys)
         out = np.zeros((h, w), np.float32)
         for cell, grid in self.grids:
@@ -111,13 +116,15 @@ class _Texture:
                 borderMode=cv2.BORDER_REFLECT)
         return out
 
-    def frame(self, p: Wall, rng: np.random.Generator, scale: float | None,
+    def frame(self, rng: np.random.Generator, scale: float | None,
               shift: float = 0.0) -> np.ndarray:
         """A uint8 frame at ``scale`` (``None``: the lens against the wall)."""
+        p = self.p
+        moved = next(self.shakes) if self.shakes is not None else (0.0, 0.0)
         if scale is None:
             return finish(np.full((self.clip.height, self.clip.width), p.wall_level,
                                   np.float32), rng, p.noise)
-        image = self.image(scale, shift)
+        image = self.image(scale, shift, (float(moved[0]), float(moved[1])))
         gray = p.wall_level + p.wall_contrast * (image - self.mean) / self.std
         return finish(gray, rng, p.noise)
 
@@ -133,7 +140,7 @@ def approach_frames(p: WallApproach, clip: Clip,
     t_c = contact_time(p, clip)
     for n in range(clip.frames):
         tau = t_c - n / clip.fps
-        yield texture.frame(p, rng, t_c / tau if tau > 1e-9 else None)
+        yield texture.frame(rng, t_c / tau if tau > 1e-9 else None)
 
 
 def recede_frames(p: WallRecede, clip: Clip, rng: np.random.Generator) -> Iterator[np.ndarray]:
@@ -141,7 +148,7 @@ def recede_frames(p: WallRecede, clip: Clip, rng: np.random.Generator) -> Iterat
     texture = _Texture(p, clip, rng, _extent(clip))
     end = p.start_s + (clip.frames - 1) / clip.fps
     for n in range(clip.frames):
-        yield texture.frame(p, rng, end / (p.start_s + n / clip.fps))
+        yield texture.frame(rng, end / (p.start_s + n / clip.fps))
 
 
 def pan_frames(p: WallPan, clip: Clip, rng: np.random.Generator) -> Iterator[np.ndarray]:
@@ -149,4 +156,4 @@ def pan_frames(p: WallPan, clip: Clip, rng: np.random.Generator) -> Iterator[np.
     step = p.pan_speed * clip.side / clip.fps
     texture = _Texture(p, clip, rng, _extent(clip) + abs(step) * clip.frames)
     for n in range(clip.frames):
-        yield texture.frame(p, rng, 1.0, step * n)
+        yield texture.frame(rng, 1.0, step * n)
