@@ -34,6 +34,7 @@ import cv2
 import numpy as np
 
 from afvnn_cli.avcdm.looming import NO_CONTACT
+from afvnn_cli.core.retina import region_means
 
 #: The point the view expands about must lie this far from the centre at most, in half
 #: sides: clear of the outer 0.15 of the side, the band of the leaving and entering gates.
@@ -89,9 +90,9 @@ def expansion_fit(before: np.ndarray, now: np.ndarray, side: int = SIDE
 
 def coarse(frames: np.ndarray, side: int = SIDE) -> np.ndarray:
     """Frames ``(B, H, W)`` resized to ``side x side`` by area means, blurred (sigma 1 cell)."""
-    return np.stack([cv2.GaussianBlur(
-        cv2.resize(f.astype(np.float32), (side, side), interpolation=cv2.INTER_AREA),
-        (0, 0), 1.0) for f in frames]).astype(np.float64)
+    # The means are float32 values (region_means resizes in float32), so the blur is too.
+    means = region_means(frames, side).astype(np.float32).reshape(len(frames), side, side)
+    return np.stack([cv2.GaussianBlur(m, (0, 0), 1.0) for m in means]).astype(np.float64)
 
 
 @lru_cache(maxsize=4)
