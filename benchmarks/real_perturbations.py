@@ -70,20 +70,21 @@ def _noise(rng: np.random.Generator, held: bool = False) -> Change:
     converter repeated keeps its noise, as it would had the camera been the noisy one."""
     last: list[np.ndarray] = []  # the last source frame's 128 x 128 gray image, its noise
 
-    def change(frame: np.ndarray) -> np.ndarray:
-        noise = None
-        if held:
-            small = cv2.resize(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY), (128, 128),
-                               interpolation=cv2.INTER_AREA)
-            if last and last[1].shape == frame.shape and cv2.norm(
-                    small, last[0], cv2.NORM_L1) / small.size < REPEAT:
-                noise = last[1]
-        if noise is None:
-            noise = rng.normal(0.0, 4.0, frame.shape)
-        if held:
-            last[:] = [small, noise]
+    def noisy(frame: np.ndarray, noise: np.ndarray) -> np.ndarray:
         return np.clip(frame + noise, 0, 255).astype(np.uint8)
-    return change
+
+    def fresh(frame: np.ndarray) -> np.ndarray:
+        return noisy(frame, rng.normal(0.0, 4.0, frame.shape))
+
+    def kept(frame: np.ndarray) -> np.ndarray:
+        small = cv2.resize(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY), (128, 128),
+                           interpolation=cv2.INTER_AREA)
+        repeat = bool(last) and last[1].shape == frame.shape and cv2.norm(
+            small, last[0], cv2.NORM_L1) / small.size < REPEAT
+        noise = last[1] if repeat else rng.normal(0.0, 4.0, frame.shape)
+        last[:] = [small, noise]
+        return noisy(frame, noise)
+    return kept if held else fresh
 
 
 def _overlay() -> Change:
