@@ -250,6 +250,14 @@ class Params(ParamTable):
         0.5, "the surface cue counts only where its fit explains at least this share of the "
         "frame change's energy (a view that translates, rotates, flickers or cuts, or objects "
         "moving about, are not one expansion)", lo=0, hi=1, lo_open=True)
+    ttc_patch_threshold: float = _p(
+        0.0, "alarm_rule 'time-to-contact': also alarm while one of 3x3 patches of half the "
+        "view's side, fitted as the surface cue fits the view, gives a time to contact of at "
+        "most this, seconds, in every quadrant of the patch, about a point within half the "
+        "patches' spacing of its centre (an object filling part of the view, a car ahead, "
+        "on a collision course: it expands about a point inside itself), each patch's rate "
+        "the median of its last 5 steps; the fit must explain ttc_surface_fit of the "
+        "patch's change; 0 switches this patch cue off", lo=0, hi=60)
     ttc_persist: float = _p(
         0.1, "alarm_rule 'time-to-contact': the cue must hold this long, seconds (at "
         "least 1 frame)", lo=0, hi=10)

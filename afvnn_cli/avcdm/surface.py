@@ -33,7 +33,7 @@ from functools import lru_cache
 import cv2
 import numpy as np
 
-from afvnn_cli.avcdm.looming import NO_CONTACT
+from afvnn_cli.avcdm.looming import NO_CONTACT, RecentValues
 from afvnn_cli.core.retina import region_means
 
 #: The point the view expands about must lie this far from the centre at most, in half
@@ -44,6 +44,21 @@ FOCUS_LIMIT = 0.7
 #: Side of the grid the fit runs on: 32 x 32 keeps the flow of a surface 0.2 s away
 #: under ~2 cells a step at 30 fps, where the fit still holds (docs/model.md).
 SIDE = 32
+#: The patch cue's grid: twice the surface cue's, so that each patch, half the view's
+#: side, is fitted on as many cells (:data:`SIDE`) as the whole view is.
+PATCH_GRID = 2 * SIDE
+#: Patches start every this many cells each way: 3 x 3 patches of half the view's side.
+PATCH_STRIDE = SIDE // 2
+#: A patch must expand about a point within this of its centre, in half sides. Half the
+#: stride over half the side: every point of the view's middle lies that close to some
+#: patch's centre, so an image on a collision course, which expands about a point inside
+#: itself, always has a patch; a near miss's or an overtaking car's expands about a point
+#: beside it (docs/model.md).
+PATCH_FOCUS_LIMIT = PATCH_STRIDE / SIDE
+#: Each patch's expansion rate is the median of its last this many steps: a frame that a
+#: rate converter repeated, which the clock did not skip under the codec's noise, fits a
+#: rate of 0, and one step's fit swings with the noise (docs/model.md).
+PATCH_STEPS = 5
 
 
 def expansion_fit(before: np.ndarray, now: np.ndarray, side: int = SIDE
@@ -148,7 +163,39 @@ def _fit(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarr
     return rates.min(axis=1), explained, focus
 
 
-class SurfaceApproach:
+class _BetweenSteps:
+    """A reading fitted between the frames of two network steps and held between them.
+
+    Subclasses make a step's frames into what they fit (:meth:`_prepare`) and read the
+    time to contact, seconds per stream, from two of those ``frames`` frames apart
+    (:meth:`_read`).
+    """
+
+    def __init__(self, fps: float, min_fit: float, batch: int = 1):
+        self.fps, self.min_fit, self.batch = fps, min_fit, batch
+        self._before: np.ndarray | None = None
+        self._since = 0  # frames since the last step
+        self._ttc = np.full(batch, NO_CONTACT)
+
+    def step(self, frames: np.ndarray, stepped: bool) -> np.ndarray:
+        """Feed one frame per stream ``(B, H, W)``; ``stepped``: the network stepped on it."""
+        self._since += 1
+        if not stepped:
+            return self._ttc
+        now = self._prepare(frames)
+        if self._before is not None:
+            self._ttc = np.minimum(self._read(self._before, now, self._since), NO_CONTACT)
+        self._before, self._since = now, 0
+        return self._ttc
+
+    def _prepare(self, frames: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def _read(self, before: np.ndarray, now: np.ndarray, frames: int) -> np.ndarray:
+        raise NotImplementedError
+
+
+class SurfaceApproach(_BetweenSteps):
     """Time to contact of the whole view as a surface, seconds, one value per stream.
 
     Fitted (:func:`expansion_fit`) between the frames of two network steps, and held
@@ -164,25 +211,71 @@ class SurfaceApproach:
     [1000.0, 1000.0]
     """
 
-    def __init__(self, fps: float, min_fit: float, batch: int = 1):
-        self.fps, self.min_fit = fps, min_fit
-        self._before: np.ndarray | None = None
-        self._since = 0  # frames since the last step
-        self._ttc = np.full(batch, NO_CONTACT)
+    def _prepare(self, frames: np.ndarray) -> np.ndarray:
+        return coarse(frames)
 
-    def step(self, frames: np.ndarray, stepped: bool) -> np.ndarray:
-        """Feed one frame per stream ``(B, H, W)``; ``stepped``: the network stepped on it."""
-        self._since += 1
-        if not stepped:
-            return self._ttc
-        now = coarse(frames)
-        if self._before is not None:
-            inverse, explained, focus = _fit(self._before, now)
-            seconds = self._since / self.fps  # the steps' time apart
-            # A surface met head-on expands about a point well inside the view; one passed
-            # obliquely, as a facade beside a turning car, about one at its edge or beyond.
-            ok = (inverse > 0) & (explained >= self.min_fit) & (focus <= FOCUS_LIMIT)
-            self._ttc = np.where(ok, seconds / np.where(ok, inverse, 1.0), NO_CONTACT)
-            self._ttc = np.minimum(self._ttc, NO_CONTACT)
-        self._before, self._since = now, 0
-        return self._ttc
+    def _read(self, before: np.ndarray, now: np.ndarray, frames: int) -> np.ndarray:
+        inverse, explained, focus = _fit(before, now)
+        seconds = frames / self.fps  # the steps' time apart
+        # A surface met head-on expands about a point well inside the view; one passed
+        # obliquely, as a facade beside a turning car, about one at its edge or beyond.
+        ok = (inverse > 0) & (explained >= self.min_fit) & (focus <= FOCUS_LIMIT)
+        return np.where(ok, seconds / np.where(ok, inverse, 1.0), NO_CONTACT)
+
+def patches(image: np.ndarray, side: int = SIDE, stride: int = PATCH_STRIDE) -> np.ndarray:
+    """The ``side x side`` patches of ``(B, n, n)`` images, every ``stride`` cells each way,
+    row-major: ``(B, patches, side, side)``.
+
+    Examples
+    --------
+    >>> image = np.arange(64 * 64, dtype=float).reshape(1, 64, 64)
+    >>> windows = patches(image)
+    >>> windows.shape, bool((windows[0, 4] == image[0, 16:48, 16:48]).all())
+    ((1, 9, 32, 32), True)
+    """
+    starts = range(0, image.shape[-1] - side + 1, stride)
+    return np.stack([image[:, y:y + side, x:x + side] for y in starts for x in starts], axis=1)
+
+
+class PatchApproach(_BetweenSteps):
+    """Time to contact of the nearest patch of the view fitted as a surface, seconds.
+
+    The surface cue (:class:`SurfaceApproach`) fitted on each of 3 x 3 patches of half the
+    view's side (:func:`patches` of the frames made :func:`coarse` on :data:`PATCH_GRID`
+    cells): an object that fills part of the view, as a car ahead does, expands as a
+    surface there while the rest of the view does not. A patch counts where its fit
+    explains at least ``min_fit`` of its change, expands in all four of its quadrants and
+    about a point within :data:`PATCH_FOCUS_LIMIT` of its centre; its rate is the median
+    of its last :data:`PATCH_STEPS` steps (none until that many), and the fastest patch's
+    gives the time to contact (:data:`NO_CONTACT` where none expands).
+
+    Examples
+    --------
+    >>> patch = PatchApproach(fps=30.0, min_fit=0.5)
+    >>> still = np.full((1, 128, 128), 128, np.uint8)
+    >>> [float(patch.step(still, True)[0]) for _ in range(2)]
+    [1000.0, 1000.0]
+    """
+
+    def __init__(self, fps: float, min_fit: float, batch: int = 1):
+        super().__init__(fps, min_fit, batch)
+        self._count = len(range(0, PATCH_GRID - SIDE + 1, PATCH_STRIDE)) ** 2
+        self._rates = RecentValues(PATCH_STEPS, batch * self._count)
+
+    def _prepare(self, frames: np.ndarray) -> np.ndarray:
+        return patches(coarse(frames, PATCH_GRID)).reshape(-1, SIDE, SIDE)
+
+    def _read(self, before: np.ndarray, now: np.ndarray, frames: int) -> np.ndarray:
+        inverse, explained, focus = _fit(before, now)
+        ok = (inverse > 0) & (explained >= self.min_fit) & (focus <= PATCH_FOCUS_LIMIT)
+        # Per frame, whatever the steps' time apart: the median must not mix units.
+        recent = self._rates.step(np.where(ok, inverse, 0.0) / frames)
+        # No reading until the median spans its steps: the first fits of a stream would
+        # rest on one or two.
+        if len(recent) < PATCH_STEPS:
+            return np.full(self.batch, NO_CONTACT)
+        middle = PATCH_STEPS // 2  # an odd count: the median is the middle value
+        fastest = np.partition(recent, middle, axis=0)[middle].reshape(
+            self.batch, self._count).max(axis=1)
+        return np.where(fastest > 0, 1 / (np.where(fastest > 0, fastest, 1.0) * self.fps),
+                        NO_CONTACT)

@@ -200,6 +200,11 @@
 #   the cue's two values searched: held out 0.885, real 32/36 at 1/36, walls 10/12 at
 #   0/12; every fit on all clips keeps 0.8 and 0.5, and the one fold that lowered the
 #   threshold to 0.45 lost the walls held out.
+#   ttc_patch_threshold stays off (round 26): the surface fit on 3x3 patches warns the
+#   real collisions longer (over the clips as shared and their 17 versions, 149 -> 161 of
+#   216 >= 3 frames early, no negative more) but alarms 3 of 72 robot-suite negatives
+#   (chevrons on the floor) and a street's turning camera. For a dashcam that follows
+#   traffic: --set ttc_patch_threshold=0.8 (docs/evaluation.md, Patches of the view).
 # Expect the cross-validated figure on footage of your own, not the training one.
 alarm_rule: time-to-contact
 medulla_response: rectified   # |m|: edges of either sign of Eq. (5)'s sum; grows as TTC^-3.5

@@ -30,7 +30,7 @@ from afvnn_cli.avcdm.looming import (
     window_frames,
 )
 from afvnn_cli.avcdm.spiking import AdaptiveThreshold
-from afvnn_cli.avcdm.surface import SurfaceApproach
+from afvnn_cli.avcdm.surface import PatchApproach, SurfaceApproach
 from afvnn_cli.core.network import AFVNN, PRIMING_STEPS, NetworkOutput
 from afvnn_cli.core.retina import (
     LAYOUT_GRID,
@@ -76,6 +76,8 @@ class AFVNNModel:
     leaving_columns = ("time_to_leave",)
     #: ... and of its surface cue (ttc_surface_threshold > 0), seconds.
     surface_columns = ("surface_time_to_contact",)
+    #: ... and of its patch cue (ttc_patch_threshold > 0), seconds.
+    patch_columns = ("patch_time_to_contact",)
     #: Pixels per photoreceptor side (1 or 2), when the retina may pool (retina_pool_below_fps).
     pool_columns = ("retina_pool",)
 
@@ -95,6 +97,8 @@ class AFVNNModel:
                 self.debug_columns = (*self.debug_columns, *self.leaving_columns)
             if self.params.ttc_surface_threshold > 0:
                 self.debug_columns = (*self.debug_columns, *self.surface_columns)
+            if self.params.ttc_patch_threshold > 0:
+                self.debug_columns = (*self.debug_columns, *self.patch_columns)
         if self.params.retina_pool_below_fps > 0:
             self.debug_columns = (*self.debug_columns, *self.pool_columns)
         self.reset()
@@ -169,6 +173,10 @@ class AFVNNModel:
         if self.rule is AlarmRule.TIME_TO_CONTACT and P.ttc_surface_threshold > 0:
             self.surface = SurfaceApproach(fps, P.ttc_surface_fit, self.batch)
             self.surface_persistence = persistence()
+        self.patch: PatchApproach | None = None
+        if self.rule is AlarmRule.TIME_TO_CONTACT and P.ttc_patch_threshold > 0:
+            self.patch = PatchApproach(fps, P.ttc_surface_fit, self.batch)
+            self.patch_persistence = persistence()
 
     def _block_cue(self, span: int, fps: float, retina: Params) -> BlockLooming:
         P = self.params
@@ -311,6 +319,11 @@ class AFVNNModel:
             alarm = alarm | self.surface_persistence.step(
                 (surface <= P.ttc_surface_threshold) & steady, stepped, unbroken, surface)
             records["surface_time_to_contact"] = surface
+        if self.patch is not None:
+            patch = self.patch.step(frames, stepped)
+            alarm = alarm | self.patch_persistence.step(
+                (patch <= P.ttc_patch_threshold) & steady, stepped, unbroken, patch)
+            records["patch_time_to_contact"] = patch
         return alarm, records
 
     def _expansion(self, expansion: np.ndarray) -> np.ndarray:
