@@ -166,9 +166,9 @@ def _fit(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarr
 class _BetweenSteps:
     """A reading fitted between the frames of two network steps and held between them.
 
-    Subclasses make a step's frames into what they fit (:meth:`_prepare`) and read the
-    time to contact, seconds per stream, from two of those ``frames`` frames apart
-    (:meth:`_read`).
+    Subclasses make a step's frames into what they fit (:meth:`_prepare`), and read the
+    time to contact, seconds per stream, from two steps' prepared frames that lie
+    ``frames`` source frames apart (:meth:`_read`).
     """
 
     def __init__(self, fps: float, min_fit: float, batch: int = 1):
@@ -221,6 +221,7 @@ class SurfaceApproach(_BetweenSteps):
         # obliquely, as a facade beside a turning car, about one at its edge or beyond.
         ok = (inverse > 0) & (explained >= self.min_fit) & (focus <= FOCUS_LIMIT)
         return np.where(ok, seconds / np.where(ok, inverse, 1.0), NO_CONTACT)
+
 
 def patches(image: np.ndarray, side: int = SIDE, stride: int = PATCH_STRIDE) -> np.ndarray:
     """The ``side x side`` patches of ``(B, n, n)`` images, every ``stride`` cells each way,
