@@ -234,8 +234,13 @@ def patches(image: np.ndarray, side: int = SIDE, stride: int = PATCH_STRIDE) -> 
     >>> windows.shape, bool((windows[0, 4] == image[0, 16:48, 16:48]).all())
     ((1, 9, 32, 32), True)
     """
-    starts = range(0, image.shape[-1] - side + 1, stride)
+    starts = _starts(image.shape[-1], side, stride)
     return np.stack([image[:, y:y + side, x:x + side] for y in starts for x in starts], axis=1)
+
+
+def _starts(n: int, side: int = SIDE, stride: int = PATCH_STRIDE) -> range:
+    """Where :func:`patches` of ``side`` cells start, every ``stride``, along ``n`` cells."""
+    return range(0, n - side + 1, stride)
 
 
 class PatchApproach(_BetweenSteps):
@@ -260,7 +265,7 @@ class PatchApproach(_BetweenSteps):
 
     def __init__(self, fps: float, min_fit: float, batch: int = 1):
         super().__init__(fps, min_fit, batch)
-        self._count = len(range(0, PATCH_GRID - SIDE + 1, PATCH_STRIDE)) ** 2
+        self._count = len(_starts(PATCH_GRID)) ** 2
         self._rates = RecentValues(PATCH_STEPS, batch * self._count)
 
     def _prepare(self, frames: np.ndarray) -> np.ndarray:
