@@ -256,8 +256,13 @@ class Params(ParamTable):
         "most this, seconds, in every quadrant of the patch, about a point within half the "
         "patches' spacing of its centre (an object filling part of the view, a car ahead, "
         "on a collision course: it expands about a point inside itself), each patch's rate "
-        "the median of its last 5 steps; the fit must explain ttc_surface_fit of the "
+        "the median of its last 5 steps; the fit must explain ttc_patch_fit of the "
         "patch's change; 0 switches this patch cue off", lo=0, hi=60)
+    ttc_patch_fit: float = _p(
+        0.7, "the patch cue counts a patch only where its fit explains at least this share "
+        "of the patch's change (one surface met head-on, a car ahead, is explained nearly "
+        "whole; a floor or road passing below, its markings seen only across their edges, "
+        "is partly)", lo=0, hi=1, lo_open=True)
     ttc_persist: float = _p(
         0.1, "alarm_rule 'time-to-contact': the cue must hold this long, seconds (at "
         "least 1 frame)", lo=0, hi=10)

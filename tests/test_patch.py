@@ -13,6 +13,8 @@ from afvnn_cli.avcdm.looming import NO_CONTACT
 from afvnn_cli.avcdm.surface import PATCH_STEPS, PatchApproach, SurfaceApproach
 from afvnn_cli.models.afvnn import AFVNNModel
 from afvnn_cli.params import Params, load_params
+from afvnn_cli.synth.registry import render
+from afvnn_cli.synth.suite import suite
 
 SIZE = 256
 SCALE = 1.05  # per step: contact in 1 / ln 1.05 = 20.5 steps, 0.68 s at 30 fps
@@ -93,6 +95,24 @@ def test_readings_hold_between_steps_and_time_the_gap() -> None:
     assert readings[-1] == pytest.approx(2 / 60 / np.log(SCALE), rel=0.25)
 
 
+def test_a_floor_passing_below_a_low_camera_is_not_a_surface_met_head_on() -> None:
+    # The robot suite's cruise (seed 6, 60 fps; the network steps every other frame): the
+    # corridor floor and its tape, 0.5-1 s before a 0.2 m camera, seen only across the
+    # tape's edges. Some patches' expansion fits explain 0.5-0.68 of their change and read
+    # 0.55-0.7 s; a car met head-on is explained 0.7-0.85 (docs/model.md).
+    (entry,) = [e for e in suite("robot", fps=60.0) if e.stem.startswith("robot_cruise")]
+    stream, _ = render(entry.scenario, size=entry.size, frames=30, fps=entry.fps, seed=6,
+                       **entry.params)
+    frames = [cv2.resize(f, (128, 128), interpolation=cv2.INTER_AREA) for f in stream]
+
+    def nearest(min_fit: float) -> float:
+        patch = PatchApproach(fps=60.0, min_fit=min_fit)
+        return min(patch.step(f[None], i % 2 == 0)[0] for i, f in enumerate(frames))
+
+    assert nearest(0.5) < 0.8  # would alarm at the cue's 0.8 s
+    assert nearest(load_params("forward-camera").ttc_patch_fit) == NO_CONTACT
+
+
 def _run(P: Params, frames: list[np.ndarray], fps: float = 30.0) -> dict[str, np.ndarray]:
     model = AFVNNModel(P)
     model.set_frame_rate(fps)
@@ -113,3 +133,6 @@ def test_the_patch_cue_changes_nothing_while_off_and_only_adds_alarms_on() -> No
             assert np.array_equal(base[key], on[key]), key
     assert np.all(np.isfinite(on["patch_time_to_contact"]))
     assert on["patch_time_to_contact"].min() < 1.0  # the disc fills a patch near contact
+    # ttc_patch_fit is the patches' own: asking a fit no noisy change meets reads nothing.
+    strict = _run(replace(shipped, ttc_patch_threshold=0.8, ttc_patch_fit=0.999), frames)
+    assert np.all(strict["patch_time_to_contact"] == NO_CONTACT)

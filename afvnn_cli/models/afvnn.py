@@ -175,7 +175,7 @@ class AFVNNModel:
             self.surface_persistence = persistence()
         self.patch: PatchApproach | None = None
         if self.rule is AlarmRule.TIME_TO_CONTACT and P.ttc_patch_threshold > 0:
-            self.patch = PatchApproach(fps, P.ttc_surface_fit, self.batch)
+            self.patch = PatchApproach(fps, P.ttc_patch_fit, self.batch)
             self.patch_persistence = persistence()
 
     def _block_cue(self, span: int, fps: float, retina: Params) -> BlockLooming:
