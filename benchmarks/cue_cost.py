@@ -5,9 +5,9 @@ with ``table1``, with ``forward-camera`` without its block cue (``ttc_local_thre
 without its cut gate (``ttc_cut_gate: 0``), without its leaving gate (``ttc_leaving_gate:
 0``), without its entering gate (``ttc_entering_gate: 0``), without its falling gate
 (``ttc_falling_gate: false``), without its coarse blocks (``ttc_coarse_blocks: false``),
-without its surface cue (``ttc_surface_threshold: 0``), as shipped, and with the patch
-cue (``ttc_patch_threshold: 0.8``, off as shipped), at 30 fps, and ``forward-camera`` told
-15 fps (below ``retina_pool_below_fps``, so on a 64x64 retina). Then
+without its surface cue (``ttc_surface_threshold: 0``), without its patch cue
+(``ttc_patch_threshold: 0``, on since round 27), and as shipped, at 30 fps, and
+``forward-camera`` told 15 fps (below ``retina_pool_below_fps``, so on a 64x64 retina). Then
 ``forward-camera`` on the frames each shown twice at 30 fps (15 fps content: pooled once
 its step rate is known, ``retina_pool_rate: steps``), and on 300 frames of a still,
 noiseless view, where that rate never comes and the pooled twin runs throughout, beside
@@ -63,9 +63,9 @@ def main() -> None:
                                                     30.0, frames),
                "forward-camera, no surface cue": (replace(shipped, ttc_surface_threshold=0.0),
                                                   30.0, frames),
+               "forward-camera, no patch cue": (replace(shipped, ttc_patch_threshold=0.0),
+                                                30.0, frames),
                "forward-camera": (shipped, 30.0, frames),
-               "forward-camera with the patch cue": (replace(shipped, ttc_patch_threshold=0.8),
-                                                     30.0, frames),
                "forward-camera at 15 fps (64x64 retina)": (shipped, 15.0, frames),
                "forward-camera, 15 fps content in 30 fps": (shipped, 30.0, doubled),
                "forward-camera, still view (twin throughout)": (shipped, 30.0, still),

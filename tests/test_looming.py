@@ -883,10 +883,10 @@ def test_the_block_cue_warns_the_obstacle_ahead_of_a_moving_camera(tmp_path: Pat
     # stays flat until contact (docs/evaluation.md); the obstacle's block grows, and the
     # directions around it point outward.
     path, start, contact = _street_obstacle(tmp_path)
-    # The block cue apart from the surface cue (round 24), which also reads the obstacle
-    # once it fills the view's lower quadrants.
+    # The block cue apart from the surface and patch cues (rounds 24 and 27), which also
+    # read the obstacle: once it fills the view's lower quadrants, or a patch.
     surface_on = load_params("forward-camera")
-    shipped = replace(surface_on, ttc_surface_threshold=0.0)
+    shipped = replace(surface_on, ttc_surface_threshold=0.0, ttc_patch_threshold=0.0)
     assert shipped.ttc_local_threshold == 0.5
 
     def warning(params: Params) -> int | None:
@@ -923,9 +923,10 @@ def test_coarse_blocks_warn_a_stopped_car_ahead_earlier(tmp_path: Path) -> None:
     path = tmp_path / "stopped_car.mp4"
     write_video(path, stream, 30.0, (320, 240))
     (start, contact), = regions
-    # The coarse blocks apart from the surface cue (round 24), which warns the car too.
+    # The coarse blocks apart from the surface and patch cues (rounds 24 and 27), which
+    # warn the car too.
     surface_on = load_params("forward-camera")
-    shipped = replace(surface_on, ttc_surface_threshold=0.0)
+    shipped = replace(surface_on, ttc_surface_threshold=0.0, ttc_patch_threshold=0.0)
     assert shipped.ttc_coarse_blocks
 
     def warning(params: Params) -> int | None:

@@ -123,10 +123,11 @@ def _run(P: Params, frames: list[np.ndarray], fps: float = 30.0) -> dict[str, np
 def test_the_patch_cue_changes_nothing_while_off_and_only_adds_alarms_on() -> None:
     frames = looming_frames(n=40, contact=36)
     shipped = load_params("forward-camera")
-    assert shipped.ttc_patch_threshold == 0 and load_params("table1").ttc_patch_threshold == 0
-    base = _run(shipped, frames)
+    # On in forward-camera since round 27; the paper's table has no such cue.
+    assert shipped.ttc_patch_threshold == 0.8 and load_params("table1").ttc_patch_threshold == 0
+    base = _run(replace(shipped, ttc_patch_threshold=0.0), frames)
     assert "patch_time_to_contact" not in base
-    on = _run(replace(shipped, ttc_patch_threshold=0.8), frames)
+    on = _run(shipped, frames)
     assert np.all(on["alarm"] >= base["alarm"])
     for key in base:
         if key != "alarm":
@@ -134,5 +135,5 @@ def test_the_patch_cue_changes_nothing_while_off_and_only_adds_alarms_on() -> No
     assert np.all(np.isfinite(on["patch_time_to_contact"]))
     assert on["patch_time_to_contact"].min() < 1.0  # the disc fills a patch near contact
     # ttc_patch_fit is the patches' own: asking a fit no noisy change meets reads nothing.
-    strict = _run(replace(shipped, ttc_patch_threshold=0.8, ttc_patch_fit=0.999), frames)
+    strict = _run(replace(shipped, ttc_patch_fit=0.999), frames)
     assert np.all(strict["patch_time_to_contact"] == NO_CONTACT)

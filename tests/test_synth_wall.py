@@ -126,8 +126,9 @@ def test_forward_camera_warns_the_wall_and_not_its_negatives(tmp_path: Path, ste
     if positive:
         contact = regions[0][1]
         assert alarmed.size and alarmed[0] <= contact - 10  # a third of a second ahead
+        # The wall fills every patch too, so the patch cue (round 27) reads it as well.
         off = pipeline.run(path, replace(load_params("forward-camera"),
-                                         ttc_surface_threshold=0.0))
+                                         ttc_surface_threshold=0.0, ttc_patch_threshold=0.0))
         assert not off.table["alarm"].any()  # the whole view's and the blocks' cues miss it
     else:
         assert alarmed.size == 0

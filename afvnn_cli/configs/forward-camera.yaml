@@ -200,11 +200,17 @@
 #   the cue's two values searched: held out 0.885, real 32/36 at 1/36, walls 10/12 at
 #   0/12; every fit on all clips keeps 0.8 and 0.5, and the one fold that lowered the
 #   threshold to 0.45 lost the walls held out.
-#   ttc_patch_threshold stays off (round 26): the surface fit on 3x3 patches warns the
-#   real collisions longer (over the clips as shared and their 17 versions, 149 -> 161 of
-#   216 >= 3 frames early, no negative more) but alarms 3 of 72 robot-suite negatives
-#   (chevrons on the floor) and a street's turning camera. For a dashcam that follows
-#   traffic: --set ttc_patch_threshold=0.8 (docs/evaluation.md, Patches of the view).
+#   ttc_patch_threshold: 0.8 (round 27; off in round 26): the surface fit on 3x3 patches
+#   of the view, for a car ahead that fills part of it. Over the real clips as shared and
+#   their 17 versions, 149 -> 160 of 216 collisions >= 3 frames early, no negative more
+#   (17 of 216 either way); c06 warned 3 frames ahead instead of 1, c29 8 instead of 3.
+#   ttc_patch_fit: 0.7 keeps a floor passing below a low camera from reading as a surface
+#   met head-on: at round 26's 0.5 it alarmed 3 of 72 robot-suite negatives and a street's
+#   turning camera, at 0.65-0.75 none (0.8 loses c29's gain). No negative alarms more on
+#   any set measured. afvnn tune --min-warning 3 on the 87 clips, the fit searched in
+#   [0.5, 0.9]: every fit keeps 0.7, held out 0.931 (0.938, 0.867, 1.000) against 0.908
+#   with the cue off. Searching the threshold too overfits (held out 0.885: one fold took
+#   1.45 s and alarmed the overtaking car nc03), so it is the other cues' 0.8 s.
 # Expect the cross-validated figure on footage of your own, not the training one.
 alarm_rule: time-to-contact
 medulla_response: rectified   # |m|: edges of either sign of Eq. (5)'s sum; grows as TTC^-3.5
@@ -225,6 +231,8 @@ ttc_leaving_gate: 0.15    # no alarm on an image about to leave the view before 
 ttc_entering_gate: 0.15   # ... nor on one that came in across the view's edge in the last 0.3 s
 ttc_falling_gate: true    # ... nor while sum M falls, whatever the lagging slope still reads
 ttc_surface_threshold: 0.8  # s: also alarm on the whole view fitted as a surface met head-on
+ttc_patch_threshold: 0.8    # s: ... or on a patch of it, as a car ahead fills part of the view
+ttc_patch_fit: 0.7          # ... where the fit explains 0.7 of the patch's change
 ttc_cut_gate: 0.4         # no approach begins across a cut to another shot
 ttc_persist: 0.1          # s the cue must hold
 ttc_persist_steps: 2      # ... over 2 network steps: a frame the clock holds repeats one
