@@ -260,9 +260,9 @@ class Params(ParamTable):
         "patch's change; 0 switches this patch cue off", lo=0, hi=60)
     ttc_patch_fit: float = _p(
         0.7, "the patch cue counts a patch only where its fit explains at least this share "
-        "of the patch's change (one surface met head-on, a car ahead, is explained nearly "
-        "whole; a floor or road passing below, its markings seen only across their edges, "
-        "is partly)", lo=0, hi=1, lo_open=True)
+        "of the patch's change (a surface met head-on, a car ahead, is explained nearly "
+        "whole; a floor or road passing below, which flows out of the horizon faster the "
+        "lower it lies, only partly)", lo=0, hi=1, lo_open=True)
     ttc_persist: float = _p(
         0.1, "alarm_rule 'time-to-contact': the cue must hold this long, seconds (at "
         "least 1 frame)", lo=0, hi=10)

@@ -97,9 +97,10 @@ def test_readings_hold_between_steps_and_time_the_gap() -> None:
 
 def test_a_floor_passing_below_a_low_camera_is_not_a_surface_met_head_on() -> None:
     # The robot suite's cruise (seed 6, 60 fps; the network steps every other frame): the
-    # corridor floor and its tape, 0.5-1 s before a 0.2 m camera, seen only across the
-    # tape's edges. Some patches' expansion fits explain 0.5-0.68 of their change and read
-    # 0.55-0.7 s; a car met head-on is explained 0.7-0.85 (docs/model.md).
+    # corridor floor, 0.5-1 s before a 0.2 m camera, flows out of the horizon faster the
+    # lower it lies, a translation, an expansion and a shear at once. The expansion fits
+    # of some patches explain 0.5-0.68 of their change and read 0.56-0.74 s; a car met
+    # head-on is explained 0.72-0.84 (docs/model.md).
     (entry,) = [e for e in suite("robot", fps=60.0) if e.stem.startswith("robot_cruise")]
     stream, _ = render(entry.scenario, size=entry.size, frames=30, fps=entry.fps, seed=6,
                        **entry.params)
