@@ -233,6 +233,12 @@ class Params(ParamTable):
     ttc_local_radius: float = _p(
         6.0, "the block cue's neighbourhood: medulla cells either way of the block's centre "
         "of activity", lo=0.5, hi=1000)
+    ttc_local_onset_gate: float = _p(
+        0.0, "the block cue counts a block only while its growth window holds no network "
+        "step in which the block's own sum M grew by more than this factor (as "
+        "ttc_onset_gate for the whole view: a vehicle driving into a block at the view's "
+        "edge while others stay in view, which the whole view's gates do not see); 0 "
+        "switches the gate off, else more than 1", lo=0, hi=1e9)
     ttc_coarse_blocks: bool = _p(
         False, "the block cue (ttc_local_threshold) also over blocks of 16x16 medulla cells "
         "every 8 (9 on 32x32 cells), with twice ttc_local_radius: an object straight ahead "
@@ -333,12 +339,13 @@ class Params(ParamTable):
         _check_direction_blocks(p)
         if abs(sum(sum(r) for r in p.w_uv)) < 1e-12:
             raise ParamError("parameter 'w_uv': the weights must not sum to zero")
-        if 0 < p.ttc_onset_gate <= 1:
-            # A rise by a factor of 1 or less is no rise: the gate would refuse every alarm.
-            raise ParamError(
-                f"parameter 'ttc_onset_gate': must be 0 (off) or more than 1, a factor, got "
-                f"{p.ttc_onset_gate:g}"
-            )
+        for key in ("ttc_onset_gate", "ttc_local_onset_gate"):
+            if 0 < getattr(p, key) <= 1:
+                # A rise by a factor of 1 or less is no rise: the gate would refuse every alarm.
+                raise ParamError(
+                    f"parameter '{key}': must be 0 (off) or more than 1, a factor, got "
+                    f"{getattr(p, key):g}"
+                )
 
 
 yaml_key = key_of

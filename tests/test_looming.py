@@ -20,6 +20,7 @@ from afvnn_cli.avcdm.direction import (
 )
 from afvnn_cli.avcdm.looming import (
     NO_CONTACT,
+    BlockLooming,
     EnteringView,
     GrowthRate,
     LeavingView,
@@ -965,3 +966,33 @@ def test_coarse_blocks_are_silent_and_finite_on_a_static_scene() -> None:
     assert not out["alarm"].any()
     assert np.all(np.isfinite(out["block_time_to_contact"]))
     assert np.all(out["block_time_to_contact"] == NO_CONTACT)
+
+
+def _block_alarms(onset: float, sums: list[float]) -> np.ndarray:
+    """The block cue's alarms as the top-left 8 x 8 medulla cells hold ``sums`` in turn."""
+    cue = BlockLooming(span=9, fps=30.0, floor=1e-4, level=1e-3, threshold=0.8,
+                       exponent=3.5, gate=-0.5, radius=6.0, expansion_frames=3,
+                       persist_frames=3, persist_steps=0, persist_share=0.0, batch=1,
+                       blocks=len(block_centres(32, 32)), onset=onset)
+    # No directions at all: every block's expansion index is 0, over the gate of -0.5.
+    m2 = np.zeros((1, 2, 32, 32))
+    alarms = []
+    for total in sums:
+        M = np.zeros((1, 32, 32))
+        M[0, :8, :8] = total / 64
+        alarms.append(cue.step(M, m2, True, np.array([True]))[0][0])
+    return np.array(alarms)
+
+
+def test_the_block_onset_gate_refuses_a_block_whose_sum_leaps() -> None:
+    # A vehicle driving into a block: its sum leaps 500-fold in one step, then barely
+    # grows. Across the leap the slope reads contact in a few frames; the gate refuses
+    # the block until the leap has left the 9-frame window, and then the sum's 2 % a
+    # step is 3.5 / (30 ln 1.02) = 5.9 s from contact.
+    leap = [1e-4] * 10 + [0.05 * 1.02 ** k for k in range(20)]
+    assert _block_alarms(0.0, leap).any()
+    assert not _block_alarms(20.0, leap).any()
+    # An approach's sum grows 1.3-fold a step (3.5 / (30 ln 1.3) = 0.44 s): both alarm.
+    approach = [1e-3 * 1.3 ** k for k in range(30)]
+    assert _block_alarms(0.0, approach).any()
+    assert np.array_equal(_block_alarms(20.0, approach), _block_alarms(0.0, approach))

@@ -68,8 +68,9 @@ def tables(draw: st.DrawFn, cls: type[ParamTable], size: int) -> Any:
             values["w_uv"][1][1] += 1.0
         if size % 64:  # the pooled retina must stay a multiple of 32
             values["retina_pool_below_fps"] = 0.0
-        if values["ttc_onset_gate"] <= 1:  # a factor: 0 (off) or more than 1
-            values["ttc_onset_gate"] = 0.0
+        for key in ("ttc_onset_gate", "ttc_local_onset_gate"):
+            if values[key] <= 1:  # a factor: 0 (off) or more than 1
+                values[key] = 0.0
         # One direction block (a 32 x 32 retina, pooled or not) has no expansion index.
         if size == 32 or (size == 64 and values["retina_pool_below_fps"] > 0):
             if values["alarm_rule"] == "direction-or-expansion":

@@ -377,14 +377,18 @@ class BlockLooming:
         Streams, and blocks per stream (the coarse ones included).
     coarse
         Whether the coarse blocks count.
+    onset
+        A block counts only while no step of its growth window raised its sum (with
+        ``floor``) by more than this factor; 0: no such limit. Its sum leaps where an
+        object drives into it, and a log slope across the leap reads as an approach.
     """
 
     def __init__(self, *, span: int, fps: float, floor: float, level: float, threshold: float,
                  exponent: float, gate: float, radius: float, expansion_frames: int,
                  persist_frames: int, persist_steps: int, persist_share: float, batch: int,
-                 blocks: int, coarse: bool = False):
+                 blocks: int, coarse: bool = False, onset: float = 0.0):
         self.level, self.threshold, self.exponent = level, threshold, exponent
-        self.coarse = coarse
+        self.coarse, self.onset = coarse, onset
         self.gate, self.radius = gate, radius
         self.batch, self.blocks = batch, blocks
         self.growth = GrowthRate(span, fps, floor, batch * blocks)
@@ -431,8 +435,10 @@ class BlockLooming:
              else np.zeros(self.batch * self.blocks)).reshape(sums.shape)
         expansion = self.expansion.step(index.ravel())
         outward = expansion.mean(axis=0).reshape(sums.shape) > self.gate
-        ttc = np.where((sums >= self.level) & outward, time_to_contact(g, self.exponent),
-                       NO_CONTACT)
+        counts = (sums >= self.level) & outward
+        if self.onset > 0:
+            counts &= (self.growth.largest_step() <= math.log(self.onset)).reshape(sums.shape)
+        ttc = np.where(counts, time_to_contact(g, self.exponent), NO_CONTACT)
         least = ttc.min(axis=1)
         arrives = least <= self.threshold if leave is None else least <= np.minimum(
             self.threshold, leave)

@@ -211,6 +211,11 @@
 #   [0.5, 0.9]: every fit keeps 0.7, held out 0.931 (0.938, 0.867, 1.000) against 0.908
 #   with the cue off. Searching the threshold too overfits (held out 0.885: one fold took
 #   1.45 s and alarmed the overtaking car nc03), so it is the other cues' 0.8 s.
+#   ttc_local_onset_gate: 20 (round 27): ttc_onset_gate's factor, on each block of the
+#   block cue. A vehicle driving into a block at the view's edge while others stay in view
+#   leaps that block's sum and moves neither the whole view's sum nor its centre. Over the
+#   real clips and their 17 versions, negatives alarmed 17 -> 12 of 216 (the overhead
+#   receding-traffic camera at 10-20 fps), every collision's warning the same frame.
 # Expect the cross-validated figure on footage of your own, not the training one.
 alarm_rule: time-to-contact
 medulla_response: rectified   # |m|: edges of either sign of Eq. (5)'s sum; grows as TTC^-3.5
@@ -241,5 +246,6 @@ ttc_local_threshold: 0.5  # s: also alarm on one block's own time to contact ...
 ttc_local_expansion_gate: 0.65  # ... while the directions around it point outward
 ttc_local_radius: 6       # cells either way of the block's centre of activity
 ttc_coarse_blocks: true   # ... and over 16x16-cell blocks, which hold a centred object whole
+ttc_local_onset_gate: 20  # ... a block whose own sum leaped 20-fold in one step counts not
 gaze_stabilisation: translation  # undo a shaking camera's image shifts before the resize
 black_bars: crop          # crop black bars around the picture before the resize

@@ -196,7 +196,7 @@ class AFVNNModel:
             persist_steps=P.ttc_persist_steps, persist_share=P.ttc_persist_share,
             batch=self.batch,
             blocks=len(block_centres(R, S)) + (coarse_block_count(R, S) if coarse else 0),
-            coarse=coarse)
+            coarse=coarse, onset=P.ttc_local_onset_gate)
 
     def step(self, frames: np.ndarray) -> dict[str, np.ndarray]:
         """One frame per stream, ``(B, H, W)``, to the record of each stream."""
