@@ -93,6 +93,10 @@ class ParamTable:
         return dataclasses.replace(self, **changes)  # type: ignore[type-var]
 
 
+#: Gates that are a factor of growth in one step: 0 (off) or more than 1, never in between.
+FACTOR_GATES = ("ttc_onset_gate", "ttc_local_onset_gate")
+
+
 @dataclass(frozen=True)
 class Params(ParamTable):
     """AFVNN and AVCDM parameters; see ``afvnn_cli/configs/table1.yaml`` and ``docs/model.md``."""
@@ -339,7 +343,7 @@ class Params(ParamTable):
         _check_direction_blocks(p)
         if abs(sum(sum(r) for r in p.w_uv)) < 1e-12:
             raise ParamError("parameter 'w_uv': the weights must not sum to zero")
-        for key in ("ttc_onset_gate", "ttc_local_onset_gate"):
+        for key in FACTOR_GATES:
             if 0 < getattr(p, key) <= 1:
                 # A rise by a factor of 1 or less is no rise: the gate would refuse every alarm.
                 raise ParamError(

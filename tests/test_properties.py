@@ -21,7 +21,7 @@ from hypothesis import strategies as st
 from afvnn_cli.models import make_model
 from afvnn_cli.models.afvnn import AFVNNModel
 from afvnn_cli.models.lgmd_params import LgmdParams
-from afvnn_cli.params import Params, ParamTable, yaml_key
+from afvnn_cli.params import FACTOR_GATES, Params, ParamTable, yaml_key
 
 _CAP = 1e6  # upper end for floats without an upper bound
 _INT_CAP = 1000  # and for integers (windows longer than the run behave alike)
@@ -68,7 +68,7 @@ def tables(draw: st.DrawFn, cls: type[ParamTable], size: int) -> Any:
             values["w_uv"][1][1] += 1.0
         if size % 64:  # the pooled retina must stay a multiple of 32
             values["retina_pool_below_fps"] = 0.0
-        for key in ("ttc_onset_gate", "ttc_local_onset_gate"):
+        for key in FACTOR_GATES:
             if values[key] <= 1:  # a factor: 0 (off) or more than 1
                 values[key] = 0.0
         # One direction block (a 32 x 32 retina, pooled or not) has no expansion index.

@@ -388,7 +388,9 @@ class BlockLooming:
                  persist_frames: int, persist_steps: int, persist_share: float, batch: int,
                  blocks: int, coarse: bool = False, onset: float = 0.0):
         self.level, self.threshold, self.exponent = level, threshold, exponent
-        self.coarse, self.onset = coarse, onset
+        self.coarse = coarse
+        # The largest allowed rise of a block's log sum in one step (None: no limit).
+        self._onset = math.log(onset) if onset > 0 else None
         self.gate, self.radius = gate, radius
         self.batch, self.blocks = batch, blocks
         self.growth = GrowthRate(span, fps, floor, batch * blocks)
@@ -436,8 +438,8 @@ class BlockLooming:
         expansion = self.expansion.step(index.ravel())
         outward = expansion.mean(axis=0).reshape(sums.shape) > self.gate
         counts = (sums >= self.level) & outward
-        if self.onset > 0:
-            counts &= (self.growth.largest_step() <= math.log(self.onset)).reshape(sums.shape)
+        if self._onset is not None:
+            counts &= (self.growth.largest_step() <= self._onset).reshape(sums.shape)
         ttc = np.where(counts, time_to_contact(g, self.exponent), NO_CONTACT)
         least = ttc.min(axis=1)
         arrives = least <= self.threshold if leave is None else least <= np.minimum(
