@@ -94,7 +94,7 @@ class ParamTable:
 
 
 #: Gates that are a factor of growth in one step: 0 (off) or more than 1, never in between.
-FACTOR_GATES = ("ttc_onset_gate", "ttc_local_onset_gate")
+FACTOR_GATES = ("ttc_onset_gate", "ttc_local_onset_gate", "ttc_collapse_gate")
 
 
 @dataclass(frozen=True)
@@ -206,6 +206,13 @@ class Params(ParamTable):
         "has fallen over the last half of growth_window and risen on none of its frames (a "
         "loom's sum rises to contact; a least-squares slope still reads a rise for half its "
         "span after the sum turned down, as on each stride of a walker)")
+    ttc_collapse_gate: float = _p(
+        0.0, "alarm_rule 'time-to-contact': no alarm of the whole view's cue while the "
+        "network's latest step lowered sum M + growth_floor by more than this factor (a "
+        "loom's sum rises to contact: a sum that falls threefold in one step is motion that "
+        "stopped or was hidden, which the slope still reads as growth; ttc_falling_gate "
+        "waits for a fall to last); 0 switches the gate off, else more than 1", lo=0,
+        hi=1e9)
     ttc_flicker_gate: float = _p(
         0.0, "alarm_rule 'time-to-contact': no alarm while the growth window holds a frame "
         "that brightened or darkened every region of the view (a 4x4 grid) by more than this "
@@ -345,7 +352,7 @@ class Params(ParamTable):
             raise ParamError("parameter 'w_uv': the weights must not sum to zero")
         for key in FACTOR_GATES:
             if 0 < getattr(p, key) <= 1:
-                # A rise by a factor of 1 or less is no rise: the gate would refuse every alarm.
+                # A change by a factor of 1 or less is none: the gate would refuse every alarm.
                 raise ParamError(
                     f"parameter '{key}': must be 0 (off) or more than 1, a factor, got "
                     f"{getattr(p, key):g}"

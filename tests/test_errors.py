@@ -322,6 +322,8 @@ def test_container_without_fps_gives_time_as_frame_index(clip: Path, tmp_path: P
          "a factor, got 0.5"),
         ("ttc_local_onset_gate: 1\n", "parameter 'ttc_local_onset_gate': must be 0 (off) or "
          "more than 1, a factor, got 1"),
+        ("ttc_collapse_gate: 0.3\n", "parameter 'ttc_collapse_gate': must be 0 (off) or more "
+         "than 1, a factor, got 0.3"),
         ("alarm_rule: time-to-contact\nwidth: 32\nheight: 32\n",
          "parameter 'alarm_rule': a 32x32 retina has one direction block, whose expansion "
          "index is 0 by construction, so 'time-to-contact' could never alarm; use a retina "

@@ -371,6 +371,56 @@ def test_the_falling_gate_keeps_an_approach(fps: float) -> None:
     assert not Params().ttc_falling_gate  # the paper's table leaves it off
 
 
+def _zoom_burst(rates: tuple[float, ...], n: int = 40, start: int = 20,
+                size: int = 128) -> list[np.ndarray]:
+    """A still texture under sensor noise, zoomed about its centre by ``rates[k]`` on
+    frame ``start + k``, then still again."""
+    rng = np.random.default_rng(1)
+    scene = cv2.GaussianBlur(texture(size, 0).astype(np.float32), (0, 0), 1.0)
+    frames, scale = [], 1.0
+    for t in range(n):
+        if 0 <= t - start < len(rates):
+            scale *= rates[t - start]
+        zoom = cv2.getRotationMatrix2D((size / 2 - 0.5, size / 2 - 0.5), 0, scale)
+        frame = cv2.warpAffine(scene, zoom, (size, size), borderMode=cv2.BORDER_REFLECT)
+        frames.append(np.clip(frame + rng.normal(0, 2.0, frame.shape), 0, 255).astype(np.uint8))
+    return frames
+
+
+def test_the_collapse_gate_ends_the_alarm_with_the_motion() -> None:
+    # A view zoomed over three frames, faster each (1, 2 and 4 %), then still: sum M rises
+    # 50-fold over four steps, falls 6.6-fold in one (frame 25) and 5.9-fold in the next,
+    # and the slope over 0.3 s still reads the rise as 0.3-0.5 s to contact on both. The
+    # falling gate waits for four falls; the collapse gate refuses the first.
+    burst = _zoom_burst((1.01, 1.02, 1.04))
+    shipped = load_params("forward-camera")
+    ungated = _run(AFVNNModel(replace(shipped, ttc_collapse_gate=0.0)), burst, 30.0)
+    assert np.flatnonzero(ungated["alarm"]).tolist() == [24, 25, 26]
+    falls = ungated["medulla_sum"][24:26] / ungated["medulla_sum"][25:27]
+    assert (falls > 5).all()
+    gated = _run(AFVNNModel(replace(shipped, ttc_collapse_gate=3.0)), burst, 30.0)
+    assert np.flatnonzero(gated["alarm"]).tolist() == [24]
+    # A loom's sum rises to contact: the same alarms, gate or not.
+    loom = looming_frames(n=40, contact=36)
+    for fps in (25.0, 30.0):
+        with_gate = _run(AFVNNModel(replace(shipped, ttc_collapse_gate=3.0)), loom, fps)["alarm"]
+        without = _run(AFVNNModel(replace(shipped, ttc_collapse_gate=0.0)), loom, fps)["alarm"]
+        assert np.array_equal(with_gate, without)
+        assert np.flatnonzero(with_gate)[0] <= 36 - 3
+    assert Params().ttc_collapse_gate == 0.0  # the paper's table leaves it off
+
+
+def test_latest_change_skips_the_frames_the_clock_holds() -> None:
+    g = GrowthRate(span=5, fps=30.0, floor=1e-12, batch=2)
+    changes = []
+    for value in (1.0, 2.0, 2.0, 2.0, 0.5, 0.5):
+        g.step(np.array([value, 1.0]))
+        changes.append(g.latest_change().tolist())
+    # The held 2.0s repeat ln 2; a stream that never changed reads 0.
+    assert np.allclose(changes, [[0, 0], [np.log(2), 0], [np.log(2), 0], [np.log(2), 0],
+                                 [np.log(0.25), 0], [np.log(0.25), 0]])
+
+
 def test_the_flicker_gate_refuses_a_brightness_step() -> None:
     # A still texture whose brightness steps every 10 frames: sum M jumps at each step,
     # and the log slope across the jump reads as an approach (here on frames 12-14).

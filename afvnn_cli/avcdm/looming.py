@@ -120,6 +120,29 @@ class GrowthRate:
             return np.zeros(logs.shape[1])
         return np.diff(logs[-seen:], axis=0).max(axis=0)
 
+    def latest_change(self) -> np.ndarray:
+        """The change of the log at the latest network step, ``(B,)``: the last difference
+        in the window that is not 0, since a frame the network's clock holds repeats the
+        sum. 0 until there is one.
+
+        Examples
+        --------
+        >>> g = GrowthRate(span=4, fps=10.0, floor=1e-12)
+        >>> changes = []
+        >>> for v in (1.0, 4.0, 4.0, 1.0, 1.0):
+        ...     _ = g.step(np.array([v]))
+        ...     changes.append(round(float(g.latest_change()[0]), 3))
+        >>> changes  # ln 4, held, -ln 4, held
+        [0.0, 1.386, 1.386, -1.386, -1.386]
+        """
+        logs = self._slope.values[-min(self._slope.seen, len(self._slope.values)):]
+        if len(logs) < 2:
+            return np.zeros(logs.shape[1])
+        diffs = np.diff(logs, axis=0)[::-1]  # newest first
+        moved = diffs != 0
+        newest = moved.argmax(axis=0)  # the first moved row, or 0 where none moved
+        return np.where(moved.any(axis=0), diffs[newest, np.arange(diffs.shape[1])], 0.0)
+
     def falling(self, frames: int) -> np.ndarray:
         """Whether the sum fell over the last ``frames`` frames and rose on none, ``(B,)``.
 

@@ -292,6 +292,9 @@ class AFVNNModel:
         # A sum that has turned down is not nearing, whatever the slope still reads.
         if P.ttc_falling_gate:
             i_t &= ~self.growth.falling(self._falling_frames)
+        # Nor while the latest step collapsed it, before a fall can last (ttc_collapse_gate).
+        if P.ttc_collapse_gate > 0:
+            i_t &= self.growth.latest_change() >= -np.log(P.ttc_collapse_gate)
         if P.ttc_border_gate > 0:
             i_t &= border_margin(self.direction.potentials, centres,
                                  out.m2.shape[-2:]) >= P.ttc_border_gate
