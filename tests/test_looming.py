@@ -394,17 +394,19 @@ def test_the_collapse_gate_ends_the_alarm_with_the_motion() -> None:
     # falling gate waits for four falls; the collapse gate refuses the first.
     burst = _zoom_burst((1.01, 1.02, 1.04))
     shipped = load_params("forward-camera")
-    ungated = _run(AFVNNModel(replace(shipped, ttc_collapse_gate=0.0)), burst, 30.0)
-    assert np.flatnonzero(ungated["alarm"]).tolist() == [24, 25, 26]
-    falls = ungated["medulla_sum"][24:26] / ungated["medulla_sum"][25:27]
+    assert shipped.ttc_collapse_gate == 3.0
+    ungated = replace(shipped, ttc_collapse_gate=0.0)
+    without_gate = _run(AFVNNModel(ungated), burst, 30.0)
+    assert np.flatnonzero(without_gate["alarm"]).tolist() == [24, 25, 26]
+    falls = without_gate["medulla_sum"][24:26] / without_gate["medulla_sum"][25:27]
     assert (falls > 5).all()
-    gated = _run(AFVNNModel(replace(shipped, ttc_collapse_gate=3.0)), burst, 30.0)
+    gated = _run(AFVNNModel(shipped), burst, 30.0)
     assert np.flatnonzero(gated["alarm"]).tolist() == [24]
     # A loom's sum rises to contact: the same alarms, gate or not.
     loom = looming_frames(n=40, contact=36)
     for fps in (25.0, 30.0):
-        with_gate = _run(AFVNNModel(replace(shipped, ttc_collapse_gate=3.0)), loom, fps)["alarm"]
-        without = _run(AFVNNModel(replace(shipped, ttc_collapse_gate=0.0)), loom, fps)["alarm"]
+        with_gate = _run(AFVNNModel(shipped), loom, fps)["alarm"]
+        without = _run(AFVNNModel(ungated), loom, fps)["alarm"]
         assert np.array_equal(with_gate, without)
         assert np.flatnonzero(with_gate)[0] <= 36 - 3
     assert Params().ttc_collapse_gate == 0.0  # the paper's table leaves it off
