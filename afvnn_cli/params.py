@@ -93,7 +93,7 @@ class ParamTable:
         return dataclasses.replace(self, **changes)  # type: ignore[type-var]
 
 
-#: Gates that are a factor of growth in one step: 0 (off) or more than 1, never in between.
+#: Gates that are a factor of change in one step, a rise or a fall: 0 (off) or more than 1.
 FACTOR_GATES = ("ttc_onset_gate", "ttc_local_onset_gate", "ttc_collapse_gate")
 
 
