@@ -109,16 +109,21 @@ class GrowthRate:
         g = self._slope.step(np.log(np.maximum(medulla_sum, 0.0) + self._floor))
         return g if self._slope.full else np.zeros_like(g)
 
+    @property
+    def _logs(self) -> np.ndarray:
+        """The logs of the window fed so far, oldest first, ``(frames, B)``."""
+        return self._slope.values[len(self._slope.values) - min(self._slope.seen,
+                                                                len(self._slope.values)):]
+
     def largest_step(self) -> np.ndarray:
         """The largest rise of the log from one frame to the next in the window, ``(B,)``.
 
         0 until two frames have been seen.
         """
-        logs = self._slope.values
-        seen = min(self._slope.seen, len(logs))
-        if seen < 2:
+        logs = self._logs
+        if len(logs) < 2:
             return np.zeros(logs.shape[1])
-        return np.diff(logs[-seen:], axis=0).max(axis=0)
+        return np.diff(logs, axis=0).max(axis=0)
 
     def latest_change(self) -> np.ndarray:
         """The change of the log at the latest network step, ``(B,)``: the last difference
@@ -135,7 +140,7 @@ class GrowthRate:
         >>> changes  # ln 4, held, -ln 4, held
         [0.0, 1.386, 1.386, -1.386, -1.386]
         """
-        logs = self._slope.values[-min(self._slope.seen, len(self._slope.values)):]
+        logs = self._logs
         if len(logs) < 2:
             return np.zeros(logs.shape[1])
         diffs = np.diff(logs, axis=0)[::-1]  # newest first
@@ -159,8 +164,8 @@ class GrowthRate:
         >>> falls  # 3 -> 2 -> 2 and 2 -> 2 -> 1 fell without a rise
         [False, False, False, True, True, False]
         """
-        logs = self._slope.values[-(frames + 1):]
-        if min(self._slope.seen, len(self._slope.values)) < frames + 1:
+        logs = self._logs[-(frames + 1):]
+        if len(logs) < frames + 1:
             return np.zeros(logs.shape[1], dtype=bool)
         return (np.diff(logs, axis=0) <= 0).all(axis=0) & (logs[-1] < logs[0])
 
